@@ -336,8 +336,10 @@ class Flebot2:
 
         Rows: link 2 at the shoulder, link 3 at the elbow [N m / m].  The
         bending moment is the moment of the elastic loads beyond the root; its
-        component along ``n_k`` (horizontal subsystem: out-of-plane bending)
-        or along ``b`` (vertical subsystem: in-plane bending).  Loads in the
+        component along ``t_k x b = -n_k`` (horizontal subsystem: out-of-plane
+        bending) or along ``b = t_k x n_k`` (vertical subsystem: in-plane
+        bending), so that a load along ``+b`` or ``+n`` at a mass gives a
+        positive moment at every root it loads.  Loads in the
         null space of ``D^T`` bend nothing, so any load system with the
         generalised forces ``K e`` gives the same moments.
         """
@@ -349,7 +351,7 @@ class Flebot2:
         m_shoulder = self.elbow.cross(f2) + self.tip.cross(f3)
         m_elbow = (self.tip - self.elbow).cross(f3)
         if name == "horizontal":
-            rows = [(m_shoulder.T * self.n2)[0, 0], (m_elbow.T * self.n3)[0, 0]]
+            rows = [-(m_shoulder.T * self.n2)[0, 0], -(m_elbow.T * self.n3)[0, 0]]
         else:
             rows = [(m_shoulder.T * self.b)[0, 0], (m_elbow.T * self.b)[0, 0]]
         nj = SUBSYSTEM_JOINTS[name]

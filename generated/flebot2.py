@@ -802,10 +802,10 @@ def Y_h() -> ca.Function:
     x9 = 6*x8
     x10 = EI3*x3
     out_Y = ca.SX(2, 2)
-    out_Y[0, 0] = -EI2*x9*(6*EI2*EI3*l2*l3*x5 - GJ2*x0*x4 - 2*l3**2*x3 - 6*l3*x2 - x6*x7)/x0
-    out_Y[0, 1] = -x3*x4*x9
-    out_Y[1, 0] = -x10*x9*(c3*x6 + 2*l2)/l2
-    out_Y[1, 1] = 12*x10*x8
+    out_Y[0, 0] = EI2*x9*(6*EI2*EI3*l2*l3*x5 - GJ2*x0*x4 - 2*l3**2*x3 - 6*l3*x2 - x6*x7)/x0
+    out_Y[0, 1] = x3*x4*x9
+    out_Y[1, 0] = x10*x9*(c3*x6 + 2*l2)/l2
+    out_Y[1, 1] = -12*x10*x8
     return ca.Function("Y_h", [theta, p], [out_Y], ["theta", "p"], ["Y"])
 
 

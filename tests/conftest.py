@@ -1,0 +1,35 @@
+"""Shared fixtures: seeded random configurations and parameter sets."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import flexmodel
+
+ROOT = Path(__file__).resolve().parent.parent
+# the independent reference models live in tests/independent/
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+def random_params(rng: np.random.Generator, spread: float = 0.5) -> flexmodel.Flebot2Params:
+    """Table 1 with every value scaled by exp(U(-spread, spread))."""
+    base = flexmodel.Flebot2Params()
+    values = {
+        name: getattr(base, name) * float(np.exp(rng.uniform(-spread, spread)))
+        for name in flexmodel.PARAM_NAMES
+    }
+    return base.with_values(values)
+
+
+def random_configurations(rng: np.random.Generator, n: int) -> np.ndarray:
+    """n pairs (theta2, theta3) uniform on the torus (-pi, pi]^2 [rad]."""
+    return rng.uniform(-np.pi, np.pi, size=(n, 2))
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20261212)
