@@ -54,7 +54,11 @@ def check(out: Path) -> int:
         for p in problems:
             print(f"derive --check: {p}", file=sys.stderr)
         stamp = _stamp_versions(out / "flebot2.py") if (out / "flebot2.py").exists() else {}
-        now = {"generator": GENERATOR_VERSION, "sympy": sp.__version__, "casadi": casadi.__version__}
+        now = {
+            "generator": GENERATOR_VERSION,
+            "sympy": sp.__version__,
+            "casadi": casadi.__version__,
+        }
         if stamp and stamp != now:
             print(
                 f"derive --check: the committed files were made with {stamp}, this "

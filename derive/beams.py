@@ -27,8 +27,8 @@ deformation the loads can produce is admissible) before returning.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 import sympy as sp
 
@@ -100,9 +100,7 @@ def complementary_energy(
     return total
 
 
-def flexibility(
-    beams: Sequence[Beam], points: Sequence[sp.Matrix]
-) -> sp.Matrix:
+def flexibility(beams: Sequence[Beam], points: Sequence[sp.Matrix]) -> sp.Matrix:
     """Flexibility matrix ``C`` (3N x 3N) of the load points, joints locked.
 
     ``C[3i + a, 3j + b]`` is the displacement of point ``i`` in direction

@@ -10,8 +10,8 @@ an input.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import sympy as sp
 from sympy.printing.str import StrPrinter
@@ -141,8 +141,7 @@ def emit_function(spec: FunctionSpec) -> str:
     out_list = ", ".join(out_names)
     out_str = ", ".join(f'"{n}"' for n, _ in spec.outputs)
     body.append(
-        f'return ca.Function("{spec.name}", [{in_list}], [{out_list}], '
-        f"[{in_names}], [{out_str}])"
+        f'return ca.Function("{spec.name}", [{in_list}], [{out_list}], [{in_names}], [{out_str}])'
     )
     doc = [f'"""{spec.doc}', ""]
     doc.append("Inputs:")

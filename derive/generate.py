@@ -63,36 +63,46 @@ def flebot2_specs(model: Flebot2) -> list[emit.FunctionSpec]:
     q, theta, qd, p = inp["q"], inp["theta"], inp["qd"], inp["p"]
     specs = [
         emit.FunctionSpec(
-            "M_full", "Inertia matrix M(q) of Eq. (1)-(2), 7x7 [kg, kg m, kg m^2].", (q, p),
+            "M_full",
+            "Inertia matrix M(q) of Eq. (1)-(2), 7x7 [kg, kg m, kg m^2].",
+            (q, p),
             (("M", model.M_full),),
         ),
         emit.FunctionSpec(
             "h_full",
             "Centrifugal and Coriolis vector h(q, qdot) of Eq. (1)-(2) (Christoffel form).",
-            (q, qd, p), (("h", model.h_full),),
+            (q, qd, p),
+            (("h", model.h_full),),
         ),
         emit.FunctionSpec(
-            "g_full", "Gravity vector g(q) = dV/dq of Eq. (1)-(2) [N m; N].", (q, p),
+            "g_full",
+            "Gravity vector g(q) = dV/dq of Eq. (1)-(2) [N m; N].",
+            (q, p),
             (("g", model.gravity_full),),
         ),
         emit.FunctionSpec(
             "elastic_force_full",
             "Elastic generalised force dU/dq, exact (K depends on theta3) [N m; N].",
-            (q, p), (("f", model.elastic_force),),
+            (q, p),
+            (("f", model.elastic_force),),
         ),
         emit.FunctionSpec(
             "K_full",
             "Stiffness of the linearised model, Eq. (4): blockdiag(0, K22(theta)) [N/m].",
-            (theta, p), (("K", model.K_lin),),
+            (theta, p),
+            (("K", model.K_lin),),
         ),
         emit.FunctionSpec(
-            "M_lin_full", "M(theta) = M(q) at e = 0, the inertia of Eq. (4), 7x7.", (theta, p),
+            "M_lin_full",
+            "M(theta) = M(q) at e = 0, the inertia of Eq. (4), 7x7.",
+            (theta, p),
             (("M", model.M_lin),),
         ),
         emit.FunctionSpec(
             "compliance",
             "Flexibility of e = (v2, w2, v3, w3) with the joints locked, 4x4 [m/N].",
-            (theta, p), (("C", model.compliance),),
+            (theta, p),
+            (("C", model.compliance),),
         ),
     ]
     for name in ("horizontal", "vertical"):
@@ -102,29 +112,35 @@ def flebot2_specs(model: Flebot2) -> list[emit.FunctionSpec]:
         eq = "15" if name == "horizontal" else "16"
         specs += [
             emit.FunctionSpec(
-                f"M_{sfx}", f"Inertia matrix of the {name} subsystem, Eq. ({eq}); q = [{coords}].",
-                (theta, p), (("M", sub["M"]),),
+                f"M_{sfx}",
+                f"Inertia matrix of the {name} subsystem, Eq. ({eq}); q = [{coords}].",
+                (theta, p),
+                (("M", sub["M"]),),
             ),
             emit.FunctionSpec(
                 f"K_{sfx}",
                 f"Stiffness of the {name} subsystem, Eq. ({eq}); zero joint rows [N/m].",
-                (theta, p), (("K", sub["K"]),),
+                (theta, p),
+                (("K", sub["K"]),),
             ),
             emit.FunctionSpec(
                 f"g_{sfx}",
                 f"Gravity forces of the {name} subsystem at e = 0, g(theta) [N m; N].",
-                (theta, p), (("g", sub["g"]),),
+                (theta, p),
+                (("g", sub["g"]),),
             ),
             emit.FunctionSpec(
                 f"e0_{sfx}",
                 f"Static gravity deflection of the {name} subsystem, Eq. (3) [m].",
-                (theta, p), (("e0", sub["e0"]),),
+                (theta, p),
+                (("e0", sub["e0"]),),
             ),
             emit.FunctionSpec(
                 f"Y_{sfx}",
                 f"Root bending moments of links 2, 3 per unit elastic coordinate, "
                 f"{name} subsystem [N m/m].",
-                (theta, p), (("Y", sub["Y"]),),
+                (theta, p),
+                (("Y", sub["Y"]),),
             ),
         ]
     return specs

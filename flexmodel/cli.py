@@ -11,7 +11,8 @@ import argparse
 import json
 import math
 import sys
-from typing import Any, NoReturn, Sequence
+from collections.abc import Sequence
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -81,10 +82,17 @@ def _cmd_modes(args: argparse.Namespace) -> int:
     print(f"{sub.name} subsystem at theta2 = {t2:g} deg, theta3 = {t3:g} deg")
     changed = {k: v for k, v in params.to_dict().items() if v != getattr(Flebot2Params(), k)}
     if changed:
-        print("parameters changed from Table 1: " + ", ".join(f"{k}={v:g}" for k, v in changed.items()))
-    print(f"{'mode':>4}  {'clamped [rad/s]':>16}  {'free [rad/s]':>14}  {'clamped [Hz]':>13}  {'free [Hz]':>10}")
+        print(
+            "parameters changed from Table 1: "
+            + ", ".join(f"{k}={v:g}" for k, v in changed.items())
+        )
+    print(
+        f"{'mode':>4}  {'clamped [rad/s]':>16}  {'free [rad/s]':>14}  {'clamped [Hz]':>13}  {'free [Hz]':>10}"
+    )
     for i, (c, f) in enumerate(zip(modes.clamped_rad_s, modes.free_rad_s), start=1):
-        print(f"{i:>4}  {c:>16.6f}  {f:>14.6f}  {c / (2 * math.pi):>13.6f}  {f / (2 * math.pi):>10.6f}")
+        print(
+            f"{i:>4}  {c:>16.6f}  {f:>14.6f}  {c / (2 * math.pi):>13.6f}  {f / (2 * math.pi):>10.6f}"
+        )
     return 0
 
 
@@ -101,8 +109,20 @@ def build_parser() -> argparse.ArgumentParser:
         "(joints locked) of a subsystem, ascending, in rad/s.",
     )
     p.add_argument("--subsystem", choices=SUBSYSTEM_NAMES, default="horizontal")
-    p.add_argument("--theta2", type=float, required=True, metavar="DEG", help="shoulder angle from the vertical [deg]")
-    p.add_argument("--theta3", type=float, required=True, metavar="DEG", help="elbow angle relative to link 2 [deg]")
+    p.add_argument(
+        "--theta2",
+        type=float,
+        required=True,
+        metavar="DEG",
+        help="shoulder angle from the vertical [deg]",
+    )
+    p.add_argument(
+        "--theta3",
+        type=float,
+        required=True,
+        metavar="DEG",
+        help="elbow angle relative to link 2 [deg]",
+    )
     _add_common(p)
     p.set_defaults(func=_cmd_modes)
     return parser

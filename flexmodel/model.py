@@ -221,9 +221,7 @@ class Subsystem:
         try:
             import control
         except ImportError as exc:  # pragma: no cover - depends on the environment
-            raise ImportError(
-                "to_statespace needs python-control: pip install control"
-            ) from exc
+            raise ImportError("to_statespace needs python-control: pip install control") from exc
         mats = self.matrices(theta2, theta3, params)
         A, B = mats["A"], mats["B"]
         m = self.n_elastic

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Iterable, Mapping
 
 import numpy as np
 
@@ -59,9 +59,7 @@ class Flebot2Params:
             try:
                 x = float(value)
             except (TypeError, ValueError):
-                raise ParameterError(
-                    f"{f.name} must be a number [{unit}], got {value!r}"
-                ) from None
+                raise ParameterError(f"{f.name} must be a number [{unit}], got {value!r}") from None
             if not math.isfinite(x):
                 raise ParameterError(f"{f.name} must be finite [{unit}], got {x}")
             if f.name == "g":
@@ -78,7 +76,7 @@ class Flebot2Params:
     def to_dict(self) -> dict[str, float]:
         return asdict(self)
 
-    def with_values(self, values: Mapping[str, float]) -> "Flebot2Params":
+    def with_values(self, values: Mapping[str, float]) -> Flebot2Params:
         """A copy with some values replaced (validated; unknown names rejected)."""
         unknown = sorted(set(values) - set(PARAM_NAMES))
         if unknown:

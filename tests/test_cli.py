@@ -20,7 +20,9 @@ def run(capsys, *args):
 
 
 def test_modes_json(capsys):
-    code, out, _ = run(capsys, "modes", "--subsystem", "horizontal", "--theta2", "-10", "--theta3", "41", "--json")
+    code, out, _ = run(
+        capsys, "modes", "--subsystem", "horizontal", "--theta2", "-10", "--theta3", "41", "--json"
+    )
     assert code == 0
     data = json.loads(out)
     assert data["subsystem"] == "horizontal"

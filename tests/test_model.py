@@ -13,11 +13,11 @@ import casadi as ca
 import numpy as np
 import pytest
 from conftest import random_configurations, random_params
+from flexmodel.generated import flebot2 as gen
 from independent import holzer, mechanics_model
 
 import flexmodel
 from flexmodel import ConfigurationError
-from flexmodel.generated import flebot2 as gen
 
 H = flexmodel.subsystem("horizontal")
 V = flexmodel.subsystem("vertical")
@@ -67,7 +67,9 @@ def test_frequencies_at_table_1_defaults_match_holzer():
         for sub in SUBS:
             modes = sub.modes(np.radians(t2), np.radians(t3))
             args = (sub.name, np.radians(t2), np.radians(t3), par.to_dict())
-            np.testing.assert_allclose(modes.clamped_rad_s, holzer.clamped_frequencies(*args), rtol=1e-10)
+            np.testing.assert_allclose(
+                modes.clamped_rad_s, holzer.clamped_frequencies(*args), rtol=1e-10
+            )
             np.testing.assert_allclose(modes.free_rad_s, holzer.free_frequencies(*args), rtol=1e-10)
 
 
@@ -96,14 +98,19 @@ def test_stiffness_is_inverse_compliance_and_ignores_gj3(rng):
         K22 = np.array(K(th, par.vector()))[3:, 3:]
         np.testing.assert_allclose(K22 @ np.array(C(th, par.vector())), np.eye(4), atol=1e-11)
         other = par.with_values({"GJ3": par.GJ3 * 7, "R1": 3.0, "R3": 5.0})
-        np.testing.assert_array_equal(np.array(K(th, other.vector())), np.array(K(th, par.vector())))
+        np.testing.assert_array_equal(
+            np.array(K(th, other.vector())), np.array(K(th, par.vector()))
+        )
         assert np.all(np.linalg.eigvalsh(K22) > 0)
 
 
 def test_subsystems_decouple_at_rest(rng):
     """Eq. (5) splits into Eq. (15)-(16): coupling blocks vanish at e = 0."""
     M, K = gen.M_lin_full(), gen.K_full()
-    hi, vi = list(gen.SUBSYSTEMS["horizontal"]["indices"]), list(gen.SUBSYSTEMS["vertical"]["indices"])
+    hi, vi = (
+        list(gen.SUBSYSTEMS["horizontal"]["indices"]),
+        list(gen.SUBSYSTEMS["vertical"]["indices"]),
+    )
     for t2, t3, par in _cases(rng, 10):
         th = [rng.uniform(-3, 3), t2, t3]
         for F in (M, K):
@@ -176,7 +183,9 @@ def test_state_space_is_eq_9(rng):
         S, P = Minv[nj:, nj:], Minv[nj:, :nj]
         A = np.block([[np.zeros((m, m)), -S @ mats["K22"]], [np.eye(m), np.zeros((m, m))]])
         np.testing.assert_allclose(mats["A"], A, rtol=1e-12, atol=1e-12 * np.abs(A).max())
-        np.testing.assert_allclose(mats["B"], np.vstack([P, np.zeros((m, nj))]), rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(
+            mats["B"], np.vstack([P, np.zeros((m, nj))]), rtol=1e-12, atol=1e-14
+        )
         # free frequencies are the eigenvalues of A
         w = np.sort(np.abs(np.linalg.eigvals(mats["A"]).imag))[::2]
         np.testing.assert_allclose(w, sub.modes(t2, t3, par).free_rad_s, rtol=1e-10)

@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 
 import pytest
+from flexmodel.generated import flebot2 as gen
 
 from flexmodel import PARAM_NAMES, Flebot2Params, ParameterError, parse_assignments
-from flexmodel.generated import flebot2 as gen
 
 
 def test_defaults_are_table_1():

@@ -90,8 +90,8 @@ def _field_h(l, EI, GJ):
     """Massless beam, out-of-plane bending + torsion: [w, pb, pt, F, Mb, T]."""
     T = np.eye(6)
     T[0, 1] = -l
-    T[0, 3] = -l**3 / (6.0 * EI)
-    T[0, 4] = -l**2 / (2.0 * EI)
+    T[0, 3] = -(l**3) / (6.0 * EI)
+    T[0, 4] = -(l**2) / (2.0 * EI)
     T[1, 3] = l**2 / (2.0 * EI)
     T[1, 4] = l / EI
     T[2, 5] = l / GJ
@@ -103,9 +103,9 @@ def _field_v(l, EI):
     """Massless axially rigid beam, in-plane bending: [ua, v, psi, Na, V, M]."""
     T = np.eye(6)
     T[1, 2] = l
-    T[1, 4] = -l**3 / (6.0 * EI)
+    T[1, 4] = -(l**3) / (6.0 * EI)
     T[1, 5] = l**2 / (2.0 * EI)
-    T[2, 4] = -l**2 / (2.0 * EI)
+    T[2, 4] = -(l**2) / (2.0 * EI)
     T[2, 5] = l / EI
     T[5, 4] = -l
     return T
@@ -401,8 +401,7 @@ def _roots(subsystem, free, theta2, theta3, params):
         if sg[i] == 0.0:
             roots.append(w[i])
         elif sg[i + 1] != 0.0:
-            roots.append(brentq(f, w[i], w[i + 1], xtol=1e-15 * w[i], rtol=4.0 * _EPS,
-                                maxiter=200))
+            roots.append(brentq(f, w[i], w[i + 1], xtol=1e-15 * w[i], rtol=4.0 * _EPS, maxiter=200))
     roots = np.array(sorted(roots))
     if roots.size != _N_ROOTS and disc <= (2e-6 * S) ** 2 * c2 * c2:
         # (nearly) double root, (lambda2 - lambda1) < 2e-6 (lambda1 + lambda2):

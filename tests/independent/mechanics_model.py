@@ -48,33 +48,45 @@ import functools
 import numpy as np
 
 PARAM_NAMES = (
-    "l2", "l3", "EI2", "EI3", "GJ2", "GJ3", "m2", "m3",
-    "R1", "R2", "R3", "Ia1", "Ia2", "Ia3",
-    "Lambda1", "Lambda2", "Lambda3",
+    "l2",
+    "l3",
+    "EI2",
+    "EI3",
+    "GJ2",
+    "GJ3",
+    "m2",
+    "m3",
+    "R1",
+    "R2",
+    "R3",
+    "Ia1",
+    "Ia2",
+    "Ia3",
+    "Lambda1",
+    "Lambda2",
+    "Lambda3",
 )
 
 # Parameters that actually enter the mass matrix / gravity vector.
 _USED = ("l2", "l3", "m2", "m3", "Ia1", "Ia2", "Ia3")
 
 COORDINATES = ("theta1", "theta2", "theta3", "v2", "w2", "v3", "w3")
-_HORIZONTAL = (0, 4, 6)      # theta1, w2, w3
-_VERTICAL = (1, 2, 3, 5)     # theta2, theta3, v2, v3
+_HORIZONTAL = (0, 4, 6)  # theta1, w2, w3
+_VERTICAL = (1, 2, 3, 5)  # theta2, theta3, v2, v3
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _derive():
     import sympy as sp
     from sympy.physics import mechanics as me
 
-    th1, th2, th3, v2, w2, v3, w3 = q = me.dynamicsymbols(
-        "theta1 theta2 theta3 v2 w2 v3 w3")
+    th1, th2, th3, v2, w2, v3, w3 = q = me.dynamicsymbols("theta1 theta2 theta3 v2 w2 v3 w3")
     qd = [qi.diff(me.dynamicsymbols._t) for qi in q]
-    l2, l3, m2, m3, Ia1, Ia2, Ia3, g = sp.symbols(
-        "l2 l3 m2 m3 Ia1 Ia2 Ia3 g", positive=True)
+    l2, l3, m2, m3, Ia1, Ia2, Ia3, g = sp.symbols("l2 l3 m2 m3 Ia1 Ia2 Ia3 g", positive=True)
 
     N = me.ReferenceFrame("N")
-    A = N.orientnew("A", "Axis", [th1, N.z])      # vertical plane frame
-    O = me.Point("O")                              # shoulder
+    A = N.orientnew("A", "Axis", [th1, N.z])  # vertical plane frame
+    O = me.Point("O")  # shoulder
     O.set_vel(N, 0)
 
     a2 = th2
@@ -122,8 +134,7 @@ def _derive():
     M = sp.Matrix(M.subs(rep)).applyfunc(sp.expand)
     grav = sp.Matrix(grav.subs(rep)).applyfunc(sp.expand)
     # No dependence on theta1 or on the elastic coordinates may remain.
-    assert not (M.free_symbols | grav.free_symbols) - {
-        s2, s3, l2, l3, m2, m3, Ia1, Ia2, Ia3, g}
+    assert not (M.free_symbols | grav.free_symbols) - {s2, s3, l2, l3, m2, m3, Ia1, Ia2, Ia3, g}
 
     args = (s2, s3, l2, l3, m2, m3, Ia1, Ia2, Ia3)
     f_M = sp.lambdify(args, M, modules="numpy")
@@ -141,8 +152,7 @@ def _pvals(params):
 def full_mass_matrix(theta2, theta3, params):
     """7x7 mass matrix at e = 0, order [theta1, theta2, theta3, v2, w2, v3, w3]."""
     f_M = _derive()[0]
-    return np.array(f_M(float(theta2), float(theta3), *_pvals(params)),
-                    dtype=float)
+    return np.array(f_M(float(theta2), float(theta3), *_pvals(params)), dtype=float)
 
 
 def mass_matrix(subsystem, theta2, theta3, params):
@@ -165,6 +175,5 @@ def gravity_generalized_forces(theta2, theta3, params, g=9.80665):
     """dV/dq at e = 0 (V = g (m2 z2 + m3 z3)), order [theta1, theta2, theta3,
     v2, w2, v3, w3]."""
     f_g = _derive()[1]
-    out = np.array(f_g(float(theta2), float(theta3), *_pvals(params),
-                       float(g)), dtype=float)
+    out = np.array(f_g(float(theta2), float(theta3), *_pvals(params), float(g)), dtype=float)
     return out.reshape(-1)
