@@ -1,0 +1,488 @@
+"""Singular lines: configurations where a vibration mode is uncontrollable.
+
+Mode ``i`` (the ``i``-th clamped mode ``phi_i``, ascending) is lost exactly
+when it produces no reaction on the actuated joints, ``M12(theta) phi_i = 0``
+(DESIGN.md).  For a single-input subsystem this is one equation in the two
+angles, so the singular set of each mode is a union of curves on the torus.
+
+Root-finding uses the square Newton system that labels the mode
+(``casadi.rootfinder``)::
+
+    unknowns  (theta_free, lambda, phi)
+    equations (K22 - lambda M22) phi = 0,  M12 phi = 0,  phi^T M22 phi = 1
+
+with the other angle as a parameter.  Seeds come from a scan of the signed
+reaction ``M12 phi_i`` along the cut, with the eigenvector sign carried
+continuously from point to point (no global sign convention is needed, and
+none that is continuous need exist on the torus).  Lines are traced by
+pseudo-arclength continuation of the same system with both angles unknown,
+on the torus with wrap-around, so turning points in either angle and closed
+curves are followed.
+
+Every reported point is verified independently of the Newton system:
+``sigma_min/sigma_max`` of Gc below :data:`RATIO_TOL` (or, where the whole
+arm lies on the vertical axis, ``B = 0``: every mode is lost), and its
+clamped frequency equal to one of the free frequencies within
+:data:`FREQ_TOL`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cache
+
+import casadi as ca
+import numpy as np
+
+from .controllability import sigma_function
+from .errors import ConfigurationError
+from .model import Subsystem, check_angle, subsystem
+from .params import PARAM_NAMES, Flebot2Params
+
+__all__ = [
+    "RATIO_TOL",
+    "FREQ_TOL",
+    "SingularPoint",
+    "Line",
+    "singular_points",
+    "singular_lines",
+    "verify_point",
+    "wrap",
+]
+
+#: A verified singular point has sigma_min/sigma_max of Gc below this.
+RATIO_TOL = 1e-8
+#: ... and a free frequency within this relative distance of its clamped one.
+FREQ_TOL = 1e-8
+#: Newton tolerance on the residual of the labelled system.
+NEWTON_TOL = 1e-13
+#: Roots closer than this [rad] are the same root.
+MERGE_TOL = 1e-9
+
+TWO_PI = 2 * math.pi
+
+
+def wrap(x: np.ndarray | float) -> np.ndarray | float:
+    """Wrap angles to (-pi, pi]."""
+    y = np.mod(np.asarray(x, float) + math.pi, TWO_PI) - math.pi
+    y = np.where(y <= -math.pi, y + TWO_PI, y) + 0.0  # no -0.0
+    return float(y) if np.ndim(y) == 0 else y
+
+
+@dataclass(frozen=True)
+class SingularPoint:
+    """A configuration where mode ``mode`` is uncontrollable (angles in rad)."""
+
+    mode: int
+    theta2: float
+    theta3: float
+    omega: float  # clamped (= a free) frequency of the lost mode [rad/s]
+    ratio: float  # sigma_min / sigma_max of Gc there (NaN where B = 0)
+    on_vertical_axis: bool  # B = 0: the whole arm on the vertical axis
+
+
+@dataclass
+class Line:
+    """A traced singular line of one mode, as an unwrapped polyline [rad].
+
+    ``theta2``, ``theta3`` are continuous (not wrapped); ``closed`` says the
+    curve returned to its start on the torus.  :meth:`pieces` splits it at
+    the +-pi seams for display.
+    """
+
+    mode: int
+    theta2: np.ndarray
+    theta3: np.ndarray
+    closed: bool
+    seam_points: list[tuple[float, float]] = field(default_factory=list)
+
+    def pieces(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The polyline wrapped to (-pi, pi]^2, split where it crosses a seam.
+
+        A piece that ends on a seam ends exactly at +-pi (the crossing is
+        interpolated linearly between two points at most one step apart).
+        """
+        a, b = self.theta2, self.theta3
+        ka, kb = np.floor((a + math.pi) / TWO_PI), np.floor((b + math.pi) / TWO_PI)
+        pieces = []
+        start = 0
+        cur_a, cur_b = [wrap(a[0])], [wrap(b[0])]
+        for j in range(1, len(a)):
+            if ka[j] == ka[j - 1] and kb[j] == kb[j - 1]:
+                cur_a.append(a[j] - TWO_PI * ka[j])
+                cur_b.append(b[j] - TWO_PI * kb[j])
+                continue
+            # crossing between j-1 and j: find the parameter of the first seam hit
+            ts = []
+            for arr, k in ((a, ka), (b, kb)):
+                if k[j] != k[j - 1]:
+                    seam = -math.pi + TWO_PI * max(k[j], k[j - 1])
+                    ts.append((seam - arr[j - 1]) / (arr[j] - arr[j - 1]))
+            t = min(ts)
+            xa = a[j - 1] + t * (a[j] - a[j - 1])
+            xb = b[j - 1] + t * (b[j] - b[j - 1])
+            cur_a.append(xa - TWO_PI * ka[j - 1])
+            cur_b.append(xb - TWO_PI * kb[j - 1])
+            pieces.append((np.array(cur_a), np.array(cur_b)))
+            cur_a, cur_b = [xa - TWO_PI * ka[j]], [xb - TWO_PI * kb[j]]
+            cur_a.append(a[j] - TWO_PI * ka[j])
+            cur_b.append(b[j] - TWO_PI * kb[j])
+            start = j
+        del start
+        pieces.append((np.array(cur_a), np.array(cur_b)))
+        return [p for p in pieces if len(p[0]) > 1]
+
+
+# ---------------------------------------------------------------------------
+# The labelled Newton system
+# ---------------------------------------------------------------------------
+
+
+class _System:
+    """Residual of the labelled system and its solvers for one subsystem."""
+
+    def __init__(self, sub: Subsystem) -> None:
+        if sub.n_joints != 1:
+            raise ConfigurationError(
+                f"singular lines are curves only for single-input subsystems; "
+                f"the {sub.name} subsystem has {sub.n_joints} inputs"
+            )
+        self.sub = sub
+        m = sub.n_elastic
+        self.m = m
+        th2, th3, lam = ca.SX.sym("th2"), ca.SX.sym("th3"), ca.SX.sym("lam")
+        phi = ca.SX.sym("phi", m)
+        p = ca.SX.sym("p", len(PARAM_NAMES))
+        theta = ca.vertcat(0, th2, th3)
+        M = sub.M(theta, p)
+        K = sub.K(theta, p)
+        nj = sub.n_joints
+        M12, M22, K22 = M[:nj, nj:], M[nj:, nj:], K[nj:, nj:]
+        F = ca.vertcat((K22 - lam * M22) @ phi, M12 @ phi, ca.dot(phi, M22 @ phi) - 1)
+        x = ca.vertcat(th2, th3, lam, phi)
+        self.F = ca.Function("F", [x, p], [F])
+        self.J = ca.Function("J", [x, p], [ca.jacobian(F, x)])
+        opts = {"abstol": NEWTON_TOL, "max_iter": 30, "error_on_fail": False}
+        # theta3 free, theta2 given (and the swapped roles)
+        self.solvers = {}
+        for free, fixed in ((1, 0), (0, 1)):
+            y = ca.vertcat(x[free], lam, phi)
+            par = ca.vertcat(x[fixed], p)
+            G = ca.Function("G", [y, par], [F])
+            self.solvers[free] = ca.rootfinder(f"cut{free}", "newton", G, opts)
+        # pseudo-arclength corrector: F(x) = 0, t . (x - x_pred) = 0
+        xp, t = ca.SX.sym("xp", m + 3), ca.SX.sym("t", m + 3)
+        H = ca.vertcat(F, ca.dot(t, x - xp))
+        Hf = ca.Function("H", [x, ca.vertcat(xp, t, p)], [H])
+        self.corrector = ca.rootfinder("arclength", "newton", Hf, opts)
+
+    def solve_cut(self, free: int, fixed_value: float, guess: np.ndarray, p: np.ndarray):
+        """Newton on a cut; returns (y, ok) with y = (angle, lambda, phi)."""
+        sol = self.solvers[free](guess, np.concatenate([[fixed_value], p]))
+        y = np.array(sol).ravel()
+        res = np.array(self.F(self._full(free, fixed_value, y), p)).ravel()
+        ok = bool(np.all(np.isfinite(y)) and np.abs(res).max() <= 1e-8 * max(1.0, abs(y[1])))
+        return y, ok
+
+    @staticmethod
+    def _full(free: int, fixed_value: float, y: np.ndarray) -> np.ndarray:
+        ang = [0.0, 0.0]
+        ang[free] = y[0]
+        ang[1 - free] = fixed_value
+        return np.concatenate([ang, y[1:]])
+
+
+@cache
+def _system(name: str) -> _System:
+    return _System(subsystem(name))
+
+
+# ---------------------------------------------------------------------------
+# Scans: clamped modes and the signed reaction along a cut
+# ---------------------------------------------------------------------------
+
+
+def _batch(sub: Subsystem, theta2: np.ndarray, theta3: np.ndarray, p: np.ndarray):
+    """M and K over a batch of configurations, arrays (N, n, n)."""
+    n = theta2.size
+    th = np.vstack([np.zeros(n), theta2, theta3])
+    P = np.repeat(p[:, None], n, axis=1)
+    nq = len(sub.coordinates)
+    M = np.array(sub.M.map(n, "serial")(th, P)).reshape(nq, n, nq).transpose(1, 0, 2)
+    K = np.array(sub.K.map(n, "serial")(th, P)).reshape(nq, n, nq).transpose(1, 0, 2)
+    return M, K
+
+
+def _clamped_batch(M22: np.ndarray, K22: np.ndarray):
+    """Batched generalised eigenproblem (K22, M22): (lam (N, m), phi (N, m, m))."""
+    L = np.linalg.cholesky(M22)
+    Linv = np.linalg.inv(L)
+    Kt = Linv @ K22 @ np.swapaxes(Linv, 1, 2)
+    lam, V = np.linalg.eigh((Kt + np.swapaxes(Kt, 1, 2)) / 2)
+    phi = np.swapaxes(Linv, 1, 2) @ V
+    return lam, phi
+
+
+def _scan(sub: Subsystem, free: int, fixed_value: float, grid: np.ndarray, p: np.ndarray):
+    """Signed reaction f[i, j] = M12 phi_i at grid[j], sign carried continuously."""
+    other = np.full_like(grid, fixed_value)
+    t2, t3 = (other, grid) if free == 1 else (grid, other)
+    M, K = _batch(sub, t2, t3, p)
+    nj = sub.n_joints
+    M12, M22, K22 = M[:, :nj, nj:], M[:, nj:, nj:], K[:, nj:, nj:]
+    lam, phi = _clamped_batch(M22, K22)
+    # carry the eigenvector sign continuously along the scan (M22-inner product)
+    for j in range(1, len(grid)):
+        dots = np.einsum("ai,ab,bi->i", phi[j], M22[j], phi[j - 1])
+        phi[j] *= np.where(dots < 0, -1.0, 1.0)
+    f = np.einsum("ja,jai->ij", M12[:, 0, :], phi)
+    return f, lam, phi
+
+
+# ---------------------------------------------------------------------------
+# Verification
+# ---------------------------------------------------------------------------
+
+
+def verify_point(
+    name: str, mode: int, theta2: float, theta3: float, params: Flebot2Params | None = None
+) -> SingularPoint:
+    """Check independently that mode ``mode`` is lost at (theta2, theta3).
+
+    Raises
+    ------
+    ValueError
+        If sigma_min/sigma_max >= RATIO_TOL (and B != 0) or no free frequency
+        equals the clamped frequency of ``mode``.
+    """
+    sub = subsystem(name)
+    par = Flebot2Params() if params is None else params
+    theta, p = sub._args(theta2, theta3, par)
+    out = sigma_function(name)(theta, p)
+    smax, ratio = float(out[0][0]), float(out[1])
+    # B = 0 (to rounding) where the whole arm lies on the vertical axis
+    mats = sub.matrices(theta2, theta3, par)
+    scale = np.sqrt(np.abs(mats["M11"]).max() * np.abs(mats["M22"]).max())
+    on_axis = bool(np.abs(mats["M12"]).max() <= 1e-12 * scale)
+    modes = sub.modes(theta2, theta3, par)
+    w = modes.clamped_rad_s[mode - 1]
+    close = np.min(np.abs(modes.free_rad_s - w)) / w
+    if not on_axis and not ratio < RATIO_TOL:
+        raise ValueError(
+            f"mode {mode} at theta2={theta2!r}, theta3={theta3!r} rad: "
+            f"sigma_min/sigma_max = {ratio:.3e} >= {RATIO_TOL:g}"
+        )
+    if not close <= FREQ_TOL:
+        raise ValueError(
+            f"mode {mode} at theta2={theta2!r}, theta3={theta3!r} rad: clamped "
+            f"frequency {w} rad/s matches no free frequency (rel. gap {close:.3e})"
+        )
+    del smax
+    return SingularPoint(mode, float(theta2), float(theta3), float(w), ratio, on_axis)
+
+
+# ---------------------------------------------------------------------------
+# Roots on a cut
+# ---------------------------------------------------------------------------
+
+
+def _roots_on_cut(
+    name: str, free: int, fixed_value: float, p: np.ndarray, n_scan: int
+) -> list[tuple[int, float, np.ndarray]]:
+    """All roots (mode, angle in (-pi, pi], y) on the cut, angle ``free`` unknown."""
+    sys = _system(name)
+    sub = sys.sub
+    # one step past the seam, so that a root at +-pi is bracketed
+    h = TWO_PI / (n_scan - 1)
+    grid = -math.pi + h * np.arange(n_scan + 1)
+    f, lam, phi = _scan(sub, free, fixed_value, grid, p)
+    found: list[tuple[int, float, np.ndarray]] = []
+    for i in range(sys.m):
+        fi = f[i]
+        scale = np.abs(fi).max()
+        cand = []
+        for j in range(len(grid) - 1):
+            a, b = fi[j], fi[j + 1]
+            if a == 0 or a * b < 0:
+                t = 0.0 if a == 0 else a / (a - b)
+                cand.append(j + t)
+            elif j > 0 and abs(a) <= abs(fi[j - 1]) and abs(a) <= abs(b) and abs(a) < 1e-3 * scale:
+                cand.append(float(j))  # near-tangency: a local minimum of |f|
+        if fi[-1] == 0:
+            cand.append(float(len(grid) - 1))
+        for c in cand:
+            j = min(int(c), len(grid) - 2)
+            t = c - j
+            x0 = grid[j] + t * h
+            phi0 = phi[j, :, i] if t < 0.5 else phi[j + 1, :, i]
+            lam0 = lam[j, i] if t < 0.5 else lam[j + 1, i]
+            y, ok = sys.solve_cut(free, fixed_value, np.concatenate([[x0], [lam0], phi0]), p)
+            if not ok or abs(y[0] - x0) > 2 * h:
+                continue
+            # the converged eigenvalue must still be mode i's
+            ang = sys._full(free, fixed_value, y)[:2]
+            Mb, Kb = _batch(sub, np.array([ang[0]]), np.array([ang[1]]), p)
+            lam_c, _ = _clamped_batch(Mb[:, 1:, 1:], Kb[:, 1:, 1:])
+            if abs(lam_c[0, i] - y[1]) > 1e-9 * abs(y[1]):
+                continue
+            y = y.copy()
+            y[0] = wrap(y[0])
+            if y[0] <= -math.pi + MERGE_TOL:
+                y[0] = math.pi
+            if any(
+                md == i + 1 and abs(wrap(r - y[0])) < MERGE_TOL for md, r, _ in found
+            ):
+                continue
+            found.append((i + 1, float(y[0]), y))
+    found.sort(key=lambda r: (r[0], r[1]))
+    return found
+
+
+def singular_points(
+    name: str,
+    theta2: float,
+    params: Flebot2Params | None = None,
+    n_scan: int = 1441,
+    verify: bool = True,
+) -> list[SingularPoint]:
+    """Every theta3 in (-pi, pi] where a mode is uncontrollable, at ``theta2`` [rad].
+
+    Returns an empty list for a subsystem with more than one input (the
+    vertical subsystem: a mode is lost only where two equations hold, and
+    none is, see :func:`vertical_min_ratio`).
+    """
+    t2 = check_angle("theta2", theta2)
+    sub = subsystem(name)
+    if sub.n_joints != 1:
+        return []
+    par = Flebot2Params() if params is None else params
+    roots = _roots_on_cut(name, 1, t2, par.vector(), n_scan)
+    out = []
+    for mode, t3, _ in roots:
+        out.append(verify_point(name, mode, t2, t3, par) if verify else
+                   SingularPoint(mode, t2, t3, math.nan, math.nan, False))
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Continuation
+# ---------------------------------------------------------------------------
+
+
+def _tangent(sys: _System, x: np.ndarray, p: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
+    J = np.array(sys.J(x, p))
+    _, _, vt = np.linalg.svd(J)
+    t = vt[-1]
+    t = t / np.linalg.norm(t[:2])
+    if prev is not None and np.dot(t, prev) < 0:
+        t = -t
+    return t
+
+
+def _trace(
+    sys: _System, x0: np.ndarray, p: np.ndarray, step: float, max_points: int
+) -> tuple[np.ndarray, bool]:
+    """Pseudo-arclength continuation from x0 until the curve closes on the torus."""
+    pts = [x0.copy()]
+    t = _tangent(sys, x0, p, None)
+    x = x0.copy()
+    h = step
+    travelled = 0.0
+    closed = False
+    while len(pts) < max_points:
+        xp = x + h * t
+        sol = np.array(sys.corrector(xp, np.concatenate([xp, t, p]))).ravel()
+        res = np.abs(np.array(sys.F(sol, p))).max()
+        dist = np.linalg.norm(sol[:2] - x[:2])
+        if not (np.all(np.isfinite(sol)) and res < 1e-8 * max(1, abs(sol[2]))) or dist > 1.5 * h:
+            h /= 2
+            if h < step * 1e-4:
+                raise RuntimeError("continuation failed: step size underflow")
+            continue
+        t = _tangent(sys, sol, p, t)
+        x = sol
+        pts.append(x.copy())
+        travelled += dist
+        h = min(step, 2 * h)
+        # closed on the torus: back at the start (mod 2 pi) after a real excursion
+        d0 = np.abs(wrap(x[:2] - x0[:2]))
+        if travelled > 4 * step and np.hypot(*d0) < 0.75 * step:
+            closed = True
+            break
+    arr = np.array(pts)
+    if closed:
+        # end exactly on the start point (same point of the torus, unwrapped)
+        shift = x[:2] - wrap(x[:2] - x0[:2]) - x0[:2]
+        end = x0.copy()
+        end[:2] += shift
+        if np.hypot(*(arr[-1, :2] - end[:2])) < 1e-12:
+            arr[-1] = end
+        else:
+            arr = np.vstack([arr, end])
+    return arr, closed
+
+
+def singular_lines(
+    name: str,
+    params: Flebot2Params | None = None,
+    step_deg: float = 0.2,
+    n_cuts: int = 6,
+    n_scan: int = 721,
+    max_points: int = 100_000,
+) -> list[Line]:
+    """Trace every singular line of ``name`` on the torus (-pi, pi]^2.
+
+    Seeds are the roots on ``n_cuts`` cuts of constant theta2 and of
+    constant theta3 (so a closed curve is found if it crosses any of them);
+    each seed not already on a traced line of the same mode is continued by
+    pseudo-arclength until the curve closes.  Consecutive points are at most
+    ``step_deg`` degrees apart in (theta2, theta3).
+
+    Returns an empty list for a multi-input subsystem.
+    """
+    sub = subsystem(name)
+    if sub.n_joints != 1:
+        return []
+    par = Flebot2Params() if params is None else params
+    p = par.vector()
+    sys = _system(name)
+    step = math.radians(step_deg)
+    seeds: list[tuple[int, np.ndarray]] = []
+    cuts = -math.pi + (np.arange(n_cuts) + 0.5) * TWO_PI / n_cuts
+    for free in (1, 0):
+        for c in cuts:
+            for mode, _, y in _roots_on_cut(name, free, float(c), p, n_scan):
+                seeds.append((mode, sys._full(free, float(c), y)))
+    lines: list[Line] = []
+    for mode, x0 in seeds:
+        if any(
+            ln.mode == mode and _near_polyline(x0[:2], ln, 3 * step) for ln in lines
+        ):
+            continue
+        arr, closed = _trace(sys, x0, p, step, max_points)
+        lines.append(Line(mode, arr[:, 0], arr[:, 1], closed))
+    lines.sort(key=lambda ln: (ln.mode, float(wrap(ln.theta2[0]))))
+    return lines
+
+
+def _near_polyline(pt: np.ndarray, line: Line, tol: float) -> bool:
+    d2 = wrap(line.theta2 - pt[0])
+    d3 = wrap(line.theta3 - pt[1])
+    return bool(np.min(np.hypot(d2, d3)) < tol)
+
+
+def vertical_min_ratio(
+    params: Flebot2Params | None = None, n: int = 181
+) -> tuple[float, float, float]:
+    """Minimum of sigma_min/sigma_max of the vertical subsystem over a grid.
+
+    Returns (ratio, theta2, theta3) at the minimising grid point [rad].  The
+    vertical subsystem depends on theta3 only (gravity compensated).
+    """
+    from .controllability import sigma_grid
+
+    t3 = np.linspace(-math.pi, math.pi, n)
+    g = sigma_grid("vertical", np.zeros_like(t3), t3, params)
+    j = int(np.nanargmin(g["ratio"]))
+    return float(g["ratio"][j]), 0.0, float(t3[j])
