@@ -10,13 +10,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
 
-from .errors import FlexmodelError
+from . import controllability, singular
+from .errors import ConfigurationError, FlexmodelError
 from .model import SUBSYSTEM_NAMES, check_angle, subsystem
 from .params import PARAM_NAMES, Flebot2Params, parse_assignments
 
@@ -65,7 +68,10 @@ def _cmd_modes(args: argparse.Namespace) -> int:
     t2 = check_angle("--theta2", args.theta2, "deg")
     t3 = check_angle("--theta3", args.theta3, "deg")
     sub = subsystem(args.subsystem)
-    modes = sub.modes(math.radians(t2), math.radians(t3), params)
+    r2, r3 = math.radians(t2), math.radians(t3)
+    modes = sub.modes(r2, r3, params)
+    sv = controllability.sigma(sub.name, r2, r3, params)
+    coupling = controllability.modal_coupling(sub.name, r2, r3, params)
     out = {
         "subsystem": sub.name,
         "theta2_deg": t2,
@@ -75,6 +81,13 @@ def _cmd_modes(args: argparse.Namespace) -> int:
         "clamped_rad_s": modes.clamped_rad_s,
         "free_hz": modes.free_rad_s / (2 * math.pi),
         "clamped_hz": modes.clamped_rad_s / (2 * math.pi),
+        "sigma": sv["sigma"],
+        "sigma_ratio": sv["ratio"],
+        "sigma_scaled": sv["sigma_scaled"],
+        "sigma_ratio_scaled": sv["ratio_scaled"],
+        "det_C2": sv["det_C2"],
+        "coupling": coupling["participation"],
+        "coupling_reaction": coupling["reaction"],
     }
     if args.json:
         print(json.dumps(_jsonable(out)))
@@ -93,6 +106,89 @@ def _cmd_modes(args: argparse.Namespace) -> int:
         print(
             f"{i:>4}  {c:>16.6f}  {f:>14.6f}  {c / (2 * math.pi):>13.6f}  {f / (2 * math.pi):>10.6f}"
         )
+    print("singular values of Gc: " + ", ".join(f"{x:.6g}" for x in sv["sigma"]))
+    print(f"sigma_min/sigma_max = {sv['ratio']:.3e} (scaled: {sv['ratio_scaled']:.3e})")
+    print(
+        "modal participation (0 = uncontrollable): "
+        + ", ".join(f"mode {i + 1}: {x:.3e}" for i, x in enumerate(coupling["participation"]))
+    )
+    return 0
+
+
+def _cmd_singular(args: argparse.Namespace) -> int:
+    params = _params(args)
+    values = [check_angle("--theta2", v, "deg") for v in args.theta2]
+    points = []
+    for t2 in values:
+        for pt in singular.singular_points(args.subsystem, math.radians(t2), params):
+            points.append(
+                {"theta2_deg": t2, "mode": pt.mode, "theta3_deg": math.degrees(pt.theta3)}
+            )
+    if args.json:
+        print(json.dumps(_jsonable({"points": points})))
+        return 0
+    if not points:
+        print(f"the {args.subsystem} subsystem has no singular points at the given theta2")
+    for pt in points:
+        print(
+            f"theta2 = {pt['theta2_deg']:g} deg: mode {pt['mode']} uncontrollable "
+            f"at theta3 = {pt['theta3_deg']:.9f} deg"
+        )
+    return 0
+
+
+def _line_pieces(lines: list[singular.Line]) -> list[dict[str, Any]]:
+    out = []
+    for ln in lines:
+        for a, b in ln.pieces():
+            out.append({"mode": ln.mode, "theta2_deg": np.degrees(a), "theta3_deg": np.degrees(b)})
+    return out
+
+
+def _cmd_lines(args: argparse.Namespace) -> int:
+    params = _params(args)
+    lines = singular.singular_lines(args.subsystem, params)
+    if args.json:
+        print(json.dumps(_jsonable({"lines": _line_pieces(lines)})))
+        return 0
+    if not lines:
+        ratio, _, t3 = singular.vertical_min_ratio(params)
+        print(
+            f"the {args.subsystem} subsystem has no singular lines (min sigma_min/sigma_max "
+            f"= {ratio:.3e} at theta3 = {math.degrees(t3):.1f} deg)"
+        )
+    for ln in lines:
+        print(
+            f"mode {ln.mode}: {'closed' if ln.closed else 'open'} line of {len(ln.theta2)} "
+            f"points, theta2 in [{np.degrees(ln.theta2.min()):.2f}, "
+            f"{np.degrees(ln.theta2.max()):.2f}] deg (unwrapped)"
+        )
+    return 0
+
+
+def _writable_dir(path: str) -> Path:
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ConfigurationError(f"--out {path!r} exists and is not a folder")
+    probe = out.resolve()
+    while not probe.exists():
+        probe = probe.parent
+    if not os.access(probe, os.W_OK):
+        raise ConfigurationError(f"--out {path!r} is not writable")
+    return out
+
+
+def _cmd_figures(args: argparse.Namespace) -> int:
+    params = _params(args)
+    out = _writable_dir(args.out)
+    from . import figures
+
+    written = []
+    for n in sorted(set(args.fig)):
+        fig = getattr(figures, f"fig{n}")(params)
+        written += figures.save(fig, out, f"fig{n}")
+    for path in written:
+        print(path)
     return 0
 
 
@@ -125,6 +221,47 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_common(p)
     p.set_defaults(func=_cmd_modes)
+
+    p = sub.add_parser(
+        "singular",
+        help="every theta3 where a vibration mode is uncontrollable, for given theta2",
+        description="Roots theta3 in (-180, 180] of every mode, by Newton on the labelled system.",
+    )
+    p.add_argument("--subsystem", choices=SUBSYSTEM_NAMES, default="horizontal")
+    p.add_argument(
+        "--theta2",
+        type=float,
+        action="append",
+        required=True,
+        metavar="DEG",
+        help="repeatable [deg]",
+    )
+    _add_common(p)
+    p.set_defaults(func=_cmd_singular)
+
+    p = sub.add_parser(
+        "lines",
+        help="the complete map of singular lines (polylines, split at the seams)",
+        description="Singular lines traced by pseudo-arclength continuation on the torus.",
+    )
+    p.add_argument("--subsystem", choices=SUBSYSTEM_NAMES, default="horizontal")
+    _add_common(p)
+    p.set_defaults(func=_cmd_lines)
+
+    p = sub.add_parser("figures", help="write the paper's figures as PNG and SVG")
+    p.add_argument(
+        "--fig",
+        type=int,
+        action="append",
+        choices=[3, 4],
+        required=True,
+        help="figure number (repeatable)",
+    )
+    p.add_argument(
+        "--out", default="figures", metavar="DIR", help="output folder (default: figures)"
+    )
+    _add_common(p)
+    p.set_defaults(func=_cmd_figures)
     return parser
 
 

@@ -84,9 +84,7 @@ def krylov_matrix(name: str) -> ca.Function:
     """C2(theta, p) = [P, -SKP, ..., (-SK)^(m-1) P], whose singular values are Gc's."""
     sub = subsystem(name)
     theta, p = _symbols()
-    return ca.Function(
-        f"C2_{name}", [theta, p], [_C2(sub, theta, p)], ["theta", "p"], ["C2"]
-    )
+    return ca.Function(f"C2_{name}", [theta, p], [_C2(sub, theta, p)], ["theta", "p"], ["C2"])
 
 
 def _sv_small(C: ca.SX) -> tuple[ca.SX, ca.SX]:

@@ -330,9 +330,7 @@ def _roots_on_cut(
             y[0] = wrap(y[0])
             if y[0] <= -math.pi + MERGE_TOL:
                 y[0] = math.pi
-            if any(
-                md == i + 1 and abs(wrap(r - y[0])) < MERGE_TOL for md, r, _ in found
-            ):
+            if any(md == i + 1 and abs(wrap(r - y[0])) < MERGE_TOL for md, r, _ in found):
                 continue
             found.append((i + 1, float(y[0]), y))
     found.sort(key=lambda r: (r[0], r[1]))
@@ -360,8 +358,11 @@ def singular_points(
     roots = _roots_on_cut(name, 1, t2, par.vector(), n_scan)
     out = []
     for mode, t3, _ in roots:
-        out.append(verify_point(name, mode, t2, t3, par) if verify else
-                   SingularPoint(mode, t2, t3, math.nan, math.nan, False))
+        out.append(
+            verify_point(name, mode, t2, t3, par)
+            if verify
+            else SingularPoint(mode, t2, t3, math.nan, math.nan, False)
+        )
     return out
 
 
@@ -456,9 +457,7 @@ def singular_lines(
                 seeds.append((mode, sys._full(free, float(c), y)))
     lines: list[Line] = []
     for mode, x0 in seeds:
-        if any(
-            ln.mode == mode and _near_polyline(x0[:2], ln, 3 * step) for ln in lines
-        ):
+        if any(ln.mode == mode and _near_polyline(x0[:2], ln, 3 * step) for ln in lines):
             continue
         arr, closed = _trace(sys, x0, p, step, max_points)
         lines.append(Line(mode, arr[:, 0], arr[:, 1], closed))

@@ -1,0 +1,137 @@
+"""Figures of the paper, reproduced (matplotlib, no pyplot state).
+
+* Fig. 3: minimum singular value of Gc over 0 < theta2, theta3 < pi;
+* Fig. 4: the complete map of singular lines on the torus.
+
+Each ``figN`` function returns a ``matplotlib.figure.Figure``; :func:`save`
+writes it as PNG and SVG.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
+
+from .controllability import sigma_grid
+from .params import Flebot2Params
+from .singular import Line, singular_lines
+
+__all__ = ["POINTS", "fig3", "fig4", "save"]
+
+#: The configurations of the experiments of Section 5 [deg].
+POINTS = {"A": (-10.0, 41.0), "B": (13.0, 20.0)}
+LINESTYLES = {1: "--", 2: "-."}
+COLORS = {1: "tab:blue", 2: "tab:red"}
+
+
+def _param_note(params: Flebot2Params | None) -> str:
+    if params is None:
+        return "FLEBOT II, Table 1"
+    base = Flebot2Params()
+    changed = [f"{k}={v:g}" for k, v in params.to_dict().items() if v != getattr(base, k)]
+    return "FLEBOT II, Table 1" + (" with " + ", ".join(changed) if changed else "")
+
+
+def fig3(params: Flebot2Params | None = None, n: int = 361) -> Figure:
+    """Fig. 3: sigma_min of Gc (log scale) and the scaled ratio, horizontal subsystem."""
+    t = np.linspace(0, math.pi, n)[1:-1]
+    T2, T3 = np.meshgrid(t, t, indexing="xy")
+    g = sigma_grid("horizontal", T2, T3, params)
+    smin = g["sigma"][..., -1]
+    ratio = g["ratio_scaled"]
+    fig = Figure(figsize=(11, 4.6), layout="constrained")
+    axes = fig.subplots(1, 2)
+    d2, d3 = np.degrees(T2), np.degrees(T3)
+    panels = (
+        (smin, r"$\sigma_{\min}(G_c)$ (raw, mixed units)", "(a) minimum singular value"),
+        (
+            ratio,
+            r"$\sigma_{\min}/\sigma_{\max}$, time scaled by $\omega_{ref}$",
+            "(b) scaled ratio",
+        ),
+    )
+    for ax, (val, label, title) in zip(axes, panels):
+        pos = val[val > 0]
+        norm = LogNorm(vmin=max(pos.min(), pos.max() * 1e-8), vmax=pos.max())
+        mesh = ax.pcolormesh(
+            d2, d3, np.clip(val, norm.vmin, None), norm=norm, shading="auto", cmap="viridis"
+        )
+        fig.colorbar(mesh, ax=ax, label=label)
+        ax.set_xlabel(r"$\theta_2$ [deg]")
+        ax.set_ylabel(r"$\theta_3$ [deg]")
+        ax.set_title(title)
+        ax.set_aspect("equal")
+    fig.suptitle(
+        "Fig. 3  Minimum singular value of the vibration controllability matrix "
+        f"(horizontal subsystem; {_param_note(params)})",
+        fontsize=10,
+    )
+    return fig
+
+
+def fig4(params: Flebot2Params | None = None, lines: list[Line] | None = None) -> Figure:
+    """Fig. 4: the complete map of singular lines (mode 1 dashed, mode 2 dash-dot)."""
+    if lines is None:
+        lines = singular_lines("horizontal", params)
+    fig = Figure(figsize=(7, 6.4), layout="constrained")
+    ax = fig.subplots()
+    labelled = set()
+    for ln in lines:
+        for a, b in ln.pieces():
+            lab = None if ln.mode in labelled else f"mode {ln.mode} uncontrollable"
+            labelled.add(ln.mode)
+            ax.plot(
+                np.degrees(a),
+                np.degrees(b),
+                LINESTYLES.get(ln.mode, ":"),
+                color=COLORS.get(ln.mode, "k"),
+                lw=1.4,
+                label=lab,
+            )
+    for name, (t2, t3) in POINTS.items():
+        ax.plot(t2, t3, "ko", ms=5)
+        ax.annotate(
+            name, (t2, t3), textcoords="offset points", xytext=(6, 4), fontsize=11, weight="bold"
+        )
+    axis = [(a, b) for a in (0, 180) for b in (0, 180)]
+    for i, (a, b) in enumerate(axis):
+        for s2 in (a, -a) if a else (a,):
+            for s3 in (b, -b) if b else (b,):
+                ax.plot(
+                    s2,
+                    s3,
+                    "s",
+                    mfc="none",
+                    mec="0.3",
+                    ms=7,
+                    label="arm on vertical axis (B = 0)"
+                    if i == 0 and s2 == a and s3 == b
+                    else None,
+                )
+    ax.set_xlim(-180, 180)
+    ax.set_ylim(-180, 180)
+    ax.set_xticks(range(-180, 181, 45))
+    ax.set_yticks(range(-180, 181, 45))
+    ax.grid(alpha=0.3)
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"$\theta_2$ [deg]")
+    ax.set_ylabel(r"$\theta_3$ [deg]")
+    ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
+    ax.set_title(
+        f"Fig. 4  Complete map of singular lines\n(horizontal subsystem; {_param_note(params)})",
+        fontsize=10,
+    )
+    return fig
+
+
+def save(fig: Figure, out: Path, stem: str) -> list[Path]:
+    """Write ``stem.png`` and ``stem.svg`` into ``out``; returns the paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / f"{stem}.png", out / f"{stem}.svg"]
+    fig.savefig(paths[0], dpi=150)
+    fig.savefig(paths[1])
+    return paths
