@@ -23,12 +23,13 @@ Both subsystems of FLEBOT II have ``m = 2`` elastic coordinates; the closed
 forms are implemented for ``m <= 2`` (a larger ``m`` raises).
 
 Scaled variant: ``A^k`` grows like ``omega^k``, so the raw Gc mixes scales.
-``sigma_scaled`` are the singular values of ``C2`` after scaling time by the
-reference frequency ``omega_ref = sqrt(trace(S K) / m)`` (the RMS of the
-free frequencies at that configuration): block ``k`` of C2 is divided by
-``omega_ref^(2k)``.  This is the controllability matrix of the model in the
-dimensionless time ``omega_ref t``; its ratio ``sigma_min/sigma_max`` is
-dimensionless and O(1) away from the singular lines.
+``sigma_scaled`` are the singular values of Gc for Eq. (9) written in the
+dimensionless time ``tau = omega_ref t`` with the state ``[de/dtau; e]``,
+where ``omega_ref = sqrt(trace(S K) / m)`` is the RMS of the free
+frequencies at that configuration: ``A -> [[0, -SK/omega_ref^2], [I, 0]]``,
+``B -> [P; 0]`` (the common factor ``1/omega_ref^2`` of B is dropped), so
+block ``k`` of C2 is divided by ``omega_ref^(2k)``.  Its ratio
+``sigma_min/sigma_max`` is dimensionless and O(0.1-1) away from the lines.
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ clamped frequency equal to one of the free frequencies within
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cache
 
 import casadi as ca
@@ -49,6 +49,10 @@ __all__ = [
     "singular_lines",
     "verify_point",
     "wrap",
+    "CurveSystem",
+    "trace_curve",
+    "vertical_min_ratio",
+    "distance_to_lines",
 ]
 
 #: A verified singular point has sigma_min/sigma_max of Gc below this.
@@ -95,42 +99,44 @@ class Line:
     theta2: np.ndarray
     theta3: np.ndarray
     closed: bool
-    seam_points: list[tuple[float, float]] = field(default_factory=list)
 
     def pieces(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """The polyline wrapped to (-pi, pi]^2, split where it crosses a seam.
 
-        A piece that ends on a seam ends exactly at +-pi (the crossing is
-        interpolated linearly between two points at most one step apart).
+        A piece that ends on a seam ends exactly at +-pi in that angle, and
+        the next one starts there at -+pi (the crossing is interpolated
+        linearly inside a segment of the polyline; both seams crossed in one
+        segment near a corner are split in order).
         """
         a, b = self.theta2, self.theta3
-        ka, kb = np.floor((a + math.pi) / TWO_PI), np.floor((b + math.pi) / TWO_PI)
-        pieces = []
-        start = 0
-        cur_a, cur_b = [wrap(a[0])], [wrap(b[0])]
+        k = lambda x: np.ceil((x - math.pi) / TWO_PI)  # noqa: E731  x - 2 pi k in (-pi, pi]
+        ka, kb = k(a), k(b)
+        pieces: list[tuple[np.ndarray, np.ndarray]] = []
+        off = [ka[0], kb[0]]
+        cur = [[a[0] - TWO_PI * off[0]], [b[0] - TWO_PI * off[1]]]
         for j in range(1, len(a)):
-            if ka[j] == ka[j - 1] and kb[j] == kb[j - 1]:
-                cur_a.append(a[j] - TWO_PI * ka[j])
-                cur_b.append(b[j] - TWO_PI * kb[j])
-                continue
-            # crossing between j-1 and j: find the parameter of the first seam hit
-            ts = []
-            for arr, k in ((a, ka), (b, kb)):
-                if k[j] != k[j - 1]:
-                    seam = -math.pi + TWO_PI * max(k[j], k[j - 1])
-                    ts.append((seam - arr[j - 1]) / (arr[j] - arr[j - 1]))
-            t = min(ts)
-            xa = a[j - 1] + t * (a[j] - a[j - 1])
-            xb = b[j - 1] + t * (b[j] - b[j - 1])
-            cur_a.append(xa - TWO_PI * ka[j - 1])
-            cur_b.append(xb - TWO_PI * kb[j - 1])
-            pieces.append((np.array(cur_a), np.array(cur_b)))
-            cur_a, cur_b = [xa - TWO_PI * ka[j]], [xb - TWO_PI * kb[j]]
-            cur_a.append(a[j] - TWO_PI * ka[j])
-            cur_b.append(b[j] - TWO_PI * kb[j])
-            start = j
-        del start
-        pieces.append((np.array(cur_a), np.array(cur_b)))
+            seg = (a[j - 1], b[j - 1]), (a[j], b[j])
+            crossings = []
+            for axis, kk in ((0, ka), (1, kb)):
+                lo, hi = kk[j - 1], kk[j]
+                for n in range(int(min(lo, hi)), int(max(lo, hi))):
+                    seam = math.pi + TWO_PI * n
+                    x0, x1 = seg[0][axis], seg[1][axis]
+                    crossings.append(((seam - x0) / (x1 - x0), axis, n, hi > lo))
+            for t, axis, n, up in sorted(crossings):
+                pt = [seg[0][i] + t * (seg[1][i] - seg[0][i]) for i in (0, 1)]
+                end = [pt[i] - TWO_PI * off[i] for i in (0, 1)]
+                end[axis] = math.pi if up else -math.pi
+                cur[0].append(end[0])
+                cur[1].append(end[1])
+                pieces.append((np.array(cur[0]), np.array(cur[1])))
+                off[axis] = n + 1 if up else n
+                start = [pt[i] - TWO_PI * off[i] for i in (0, 1)]
+                start[axis] = -math.pi if up else math.pi
+                cur = [[start[0]], [start[1]]]
+            cur[0].append(a[j] - TWO_PI * off[0])
+            cur[1].append(b[j] - TWO_PI * off[1])
+        pieces.append((np.array(cur[0]), np.array(cur[1])))
         return [p for p in pieces if len(p[0]) > 1]
 
 
@@ -139,8 +145,59 @@ class Line:
 # ---------------------------------------------------------------------------
 
 
-class _System:
-    """Residual of the labelled system and its solvers for one subsystem."""
+class CurveSystem:
+    """Solvers for a curve ``F(x; p) = 0`` on the torus, ``x = (theta2, theta3, y...)``.
+
+    ``F`` has one equation fewer than ``x`` has unknowns, so its regular
+    solution set is a curve.  Provides Newton on the cuts of constant
+    ``theta2`` or ``theta3`` and the pseudo-arclength corrector.  Generic: the
+    labelled singular-line system is one instance, a synthetic curve another.
+    """
+
+    def __init__(self, x: ca.SX, p: ca.SX, F: ca.SX) -> None:
+        n = x.shape[0]
+        if F.shape[0] != n - 1:
+            raise ValueError(f"F must have {n - 1} equations for {n} unknowns, got {F.shape[0]}")
+        self.n = n
+        self.F = ca.Function("F", [x, p], [F])
+        self.J = ca.Function("J", [x, p], [ca.jacobian(F, x)])
+        opts = {"abstol": NEWTON_TOL, "max_iter": 30, "error_on_fail": False}
+        self.solvers = {}
+        rest = x[2:]
+        for free, fixed in ((1, 0), (0, 1)):
+            G = ca.Function("G", [ca.vertcat(x[free], rest), ca.vertcat(x[fixed], p)], [F])
+            self.solvers[free] = ca.rootfinder(f"cut{free}", "newton", G, opts)
+        # the arclength hyperplane is taken in the angle plane only: the other
+        # unknowns (e.g. an eigenvalue ~1e3) would otherwise dominate it
+        xp, t = ca.SX.sym("xp", n), ca.SX.sym("t", n)
+        H = ca.Function(
+            "H", [x, ca.vertcat(xp, t, p)], [ca.vertcat(F, ca.dot(t[:2], x[:2] - xp[:2]))]
+        )
+        self.corrector = ca.rootfinder("arclength", "newton", H, opts)
+
+    def converged(self, x: np.ndarray, p: np.ndarray) -> bool:
+        """Residual small relative to the size of the unknowns."""
+        if not np.all(np.isfinite(x)):
+            return False
+        res = np.abs(np.array(self.F(x, p))).max()
+        return bool(res <= 1e-8 * (1.0 + np.abs(x).max()))
+
+    def solve_cut(self, free: int, fixed_value: float, guess: np.ndarray, p: np.ndarray):
+        """Newton on a cut; returns (y, ok) with y = (angle, rest...)."""
+        sol = self.solvers[free](guess, np.concatenate([[fixed_value], p]))
+        y = np.array(sol).ravel()
+        return y, self.converged(self.full(free, fixed_value, y), p)
+
+    @staticmethod
+    def full(free: int, fixed_value: float, y: np.ndarray) -> np.ndarray:
+        ang = [0.0, 0.0]
+        ang[free] = y[0]
+        ang[1 - free] = fixed_value
+        return np.concatenate([ang, y[1:]])
+
+
+class _System(CurveSystem):
+    """The labelled system ``(K22 - lam M22) phi = 0, M12 phi = 0, phi^T M22 phi = 1``."""
 
     def __init__(self, sub: Subsystem) -> None:
         if sub.n_joints != 1:
@@ -160,37 +217,7 @@ class _System:
         nj = sub.n_joints
         M12, M22, K22 = M[:nj, nj:], M[nj:, nj:], K[nj:, nj:]
         F = ca.vertcat((K22 - lam * M22) @ phi, M12 @ phi, ca.dot(phi, M22 @ phi) - 1)
-        x = ca.vertcat(th2, th3, lam, phi)
-        self.F = ca.Function("F", [x, p], [F])
-        self.J = ca.Function("J", [x, p], [ca.jacobian(F, x)])
-        opts = {"abstol": NEWTON_TOL, "max_iter": 30, "error_on_fail": False}
-        # theta3 free, theta2 given (and the swapped roles)
-        self.solvers = {}
-        for free, fixed in ((1, 0), (0, 1)):
-            y = ca.vertcat(x[free], lam, phi)
-            par = ca.vertcat(x[fixed], p)
-            G = ca.Function("G", [y, par], [F])
-            self.solvers[free] = ca.rootfinder(f"cut{free}", "newton", G, opts)
-        # pseudo-arclength corrector: F(x) = 0, t . (x - x_pred) = 0
-        xp, t = ca.SX.sym("xp", m + 3), ca.SX.sym("t", m + 3)
-        H = ca.vertcat(F, ca.dot(t, x - xp))
-        Hf = ca.Function("H", [x, ca.vertcat(xp, t, p)], [H])
-        self.corrector = ca.rootfinder("arclength", "newton", Hf, opts)
-
-    def solve_cut(self, free: int, fixed_value: float, guess: np.ndarray, p: np.ndarray):
-        """Newton on a cut; returns (y, ok) with y = (angle, lambda, phi)."""
-        sol = self.solvers[free](guess, np.concatenate([[fixed_value], p]))
-        y = np.array(sol).ravel()
-        res = np.array(self.F(self._full(free, fixed_value, y), p)).ravel()
-        ok = bool(np.all(np.isfinite(y)) and np.abs(res).max() <= 1e-8 * max(1.0, abs(y[1])))
-        return y, ok
-
-    @staticmethod
-    def _full(free: int, fixed_value: float, y: np.ndarray) -> np.ndarray:
-        ang = [0.0, 0.0]
-        ang[free] = y[0]
-        ang[1 - free] = fixed_value
-        return np.concatenate([ang, y[1:]])
+        super().__init__(ca.vertcat(th2, th3, lam, phi), p, F)
 
 
 @cache
@@ -321,7 +348,7 @@ def _roots_on_cut(
             if not ok or abs(y[0] - x0) > 2 * h:
                 continue
             # the converged eigenvalue must still be mode i's
-            ang = sys._full(free, fixed_value, y)[:2]
+            ang = sys.full(free, fixed_value, y)[:2]
             Mb, Kb = _batch(sub, np.array([ang[0]]), np.array([ang[1]]), p)
             lam_c, _ = _clamped_batch(Mb[:, 1:, 1:], Kb[:, 1:, 1:])
             if abs(lam_c[0, i] - y[1]) > 1e-9 * abs(y[1]):
@@ -371,20 +398,27 @@ def singular_points(
 # ---------------------------------------------------------------------------
 
 
-def _tangent(sys: _System, x: np.ndarray, p: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
+def _tangent(sys: CurveSystem, x: np.ndarray, p: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
     J = np.array(sys.J(x, p))
     _, _, vt = np.linalg.svd(J)
     t = vt[-1]
     t = t / np.linalg.norm(t[:2])
-    if prev is not None and np.dot(t, prev) < 0:
+    # orient by the angle components: the others may be large and turn fast
+    if prev is not None and np.dot(t[:2], prev[:2]) < 0:
         t = -t
     return t
 
 
-def _trace(
-    sys: _System, x0: np.ndarray, p: np.ndarray, step: float, max_points: int
+def trace_curve(
+    sys: CurveSystem, x0: np.ndarray, p: np.ndarray, step: float, max_points: int
 ) -> tuple[np.ndarray, bool]:
-    """Pseudo-arclength continuation from x0 until the curve closes on the torus."""
+    """Pseudo-arclength continuation from x0 until the curve closes on the torus.
+
+    Returns the points (rows ``x``, angles unwrapped) and whether the curve
+    closed.  The step is measured in the (theta2, theta3) plane and never
+    exceeds ``1.2 step`` [rad]; it is halved when the corrector fails or
+    lands farther than that.
+    """
     pts = [x0.copy()]
     t = _tangent(sys, x0, p, None)
     x = x0.copy()
@@ -394,9 +428,8 @@ def _trace(
     while len(pts) < max_points:
         xp = x + h * t
         sol = np.array(sys.corrector(xp, np.concatenate([xp, t, p]))).ravel()
-        res = np.abs(np.array(sys.F(sol, p))).max()
         dist = np.linalg.norm(sol[:2] - x[:2])
-        if not (np.all(np.isfinite(sol)) and res < 1e-8 * max(1, abs(sol[2]))) or dist > 1.5 * h:
+        if not sys.converged(sol, p) or dist > 1.2 * h:
             h /= 2
             if h < step * 1e-4:
                 raise RuntimeError("continuation failed: step size underflow")
@@ -411,17 +444,16 @@ def _trace(
         if travelled > 4 * step and np.hypot(*d0) < 0.75 * step:
             closed = True
             break
-    arr = np.array(pts)
     if closed:
-        # end exactly on the start point (same point of the torus, unwrapped)
+        # end exactly on the start point (the same point of the torus,
+        # unwrapped), dropping a last point that overshot it
         shift = x[:2] - wrap(x[:2] - x0[:2]) - x0[:2]
         end = x0.copy()
         end[:2] += shift
-        if np.hypot(*(arr[-1, :2] - end[:2])) < 1e-12:
-            arr[-1] = end
-        else:
-            arr = np.vstack([arr, end])
-    return arr, closed
+        while len(pts) > 2 and np.dot(pts[-1][:2] - end[:2], t[:2]) > 0:
+            pts.pop()
+        pts.append(end)
+    return np.array(pts), closed
 
 
 def singular_lines(
@@ -438,7 +470,7 @@ def singular_lines(
     constant theta3 (so a closed curve is found if it crosses any of them);
     each seed not already on a traced line of the same mode is continued by
     pseudo-arclength until the curve closes.  Consecutive points are at most
-    ``step_deg`` degrees apart in (theta2, theta3).
+    ``1.2 step_deg`` degrees apart in (theta2, theta3) (0.24 deg by default).
 
     Returns an empty list for a multi-input subsystem.
     """
@@ -454,12 +486,12 @@ def singular_lines(
     for free in (1, 0):
         for c in cuts:
             for mode, _, y in _roots_on_cut(name, free, float(c), p, n_scan):
-                seeds.append((mode, sys._full(free, float(c), y)))
+                seeds.append((mode, sys.full(free, float(c), y)))
     lines: list[Line] = []
     for mode, x0 in seeds:
         if any(ln.mode == mode and _near_polyline(x0[:2], ln, 3 * step) for ln in lines):
             continue
-        arr, closed = _trace(sys, x0, p, step, max_points)
+        arr, closed = trace_curve(sys, x0, p, step, max_points)
         lines.append(Line(mode, arr[:, 0], arr[:, 1], closed))
     lines.sort(key=lambda ln: (ln.mode, float(wrap(ln.theta2[0]))))
     return lines
@@ -485,3 +517,27 @@ def vertical_min_ratio(
     g = sigma_grid("vertical", np.zeros_like(t3), t3, params)
     j = int(np.nanargmin(g["ratio"]))
     return float(g["ratio"][j]), 0.0, float(t3[j])
+
+
+def distance_to_lines(
+    lines: list[Line], theta2: float, theta3: float, mode: int | None = None
+) -> float:
+    """Euclidean distance on the torus from (theta2, theta3) to the polylines [rad].
+
+    Point-to-segment distances; the chord error of the polyline is below
+    ``step^2 * curvature / 8`` (about 1e-6 rad for the default step).
+    """
+    best = math.inf
+    for ln in lines:
+        if mode is not None and ln.mode != mode:
+            continue
+        a = np.asarray(wrap(ln.theta2 - theta2))
+        b = np.asarray(wrap(ln.theta3 - theta3))
+        # segments between consecutive points (unwrapped differences)
+        da, db = np.diff(ln.theta2), np.diff(ln.theta3)
+        a0, b0 = a[:-1], b[:-1]
+        L2 = da**2 + db**2
+        t = np.clip(-(a0 * da + b0 * db) / np.where(L2 > 0, L2, 1), 0, 1)
+        d = np.hypot(a0 + t * da, b0 + t * db)
+        best = min(best, float(d.min()))
+    return best
