@@ -167,14 +167,21 @@ def _cmd_lines(args: argparse.Namespace) -> int:
 
 
 def _writable_dir(path: str) -> Path:
+    """The output folder, checked before any work is done (created if absent)."""
     out = Path(path)
     if out.exists() and not out.is_dir():
         raise ConfigurationError(f"--out {path!r} exists and is not a folder")
-    probe = out.resolve()
+    probe = out.absolute()
     while not probe.exists():
         probe = probe.parent
-    if not os.access(probe, os.W_OK):
+    if not probe.is_dir():
+        raise ConfigurationError(f"--out {path!r} cannot be created: {str(probe)!r} is a file")
+    if not os.access(probe, os.W_OK | os.X_OK):
         raise ConfigurationError(f"--out {path!r} is not writable")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigurationError(f"--out {path!r} cannot be created: {exc.strerror}") from None
     return out
 
 

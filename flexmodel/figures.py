@@ -58,7 +58,13 @@ def fig3(params: Flebot2Params | None = None, n: int = 361) -> Figure:
         pos = val[val > 0]
         norm = LogNorm(vmin=max(pos.min(), pos.max() * 1e-8), vmax=pos.max())
         mesh = ax.pcolormesh(
-            d2, d3, np.clip(val, norm.vmin, None), norm=norm, shading="auto", cmap="viridis"
+            d2,
+            d3,
+            np.clip(val, norm.vmin, None),
+            norm=norm,
+            shading="auto",
+            cmap="viridis",
+            rasterized=True,
         )
         fig.colorbar(mesh, ax=ax, label=label)
         ax.set_xlabel(r"$\theta_2$ [deg]")

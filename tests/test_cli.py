@@ -81,3 +81,83 @@ def test_argparse_errors_are_one_line():
         capture_output=True, text=True,
     )  # fmt: skip
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "invalid choice" in r.stderr
+
+
+def test_modes_reports_sigma_and_coupling(capsys):
+    code, out, _ = run(capsys, "modes", "--theta2", "-10", "--theta3", "41", "--json")
+    data = json.loads(out)
+    assert len(data["sigma"]) == 4 and data["sigma"] == sorted(data["sigma"], reverse=True)
+    assert len(data["coupling"]) == 2 and data["coupling"][0] < data["coupling"][1]
+    code, out, _ = run(capsys, "modes", "--theta2", "0", "--theta3", "0", "--json")
+    data = json.loads(out)
+    assert data["sigma_ratio"] is None  # 0/0 where the arm is on the vertical axis
+
+
+def test_singular_json(capsys):
+    from flexmodel.singular import singular_points
+
+    code, out, _ = run(capsys, "singular", "--theta2", "-10", "--theta2", "13.5", "--json")
+    assert code == 0
+    pts = json.loads(out)["points"]
+    assert {p["theta2_deg"] for p in pts} == {-10.0, 13.5}
+    ref = singular_points("horizontal", np.radians(13.5))
+    got = [p for p in pts if p["theta2_deg"] == 13.5]
+    assert [(p["mode"], p["theta3_deg"]) for p in got] == [
+        (r.mode, np.degrees(r.theta3)) for r in ref
+    ]
+    assert all(-180 < p["theta3_deg"] <= 180 for p in pts)
+
+
+def test_singular_with_set_and_vertical(capsys):
+    code, out, _ = run(capsys, "singular", "--theta2", "20", "--set", "GJ2=25", "--json")
+    assert code == 0 and len(json.loads(out)["points"]) > 0
+    code, out, _ = run(capsys, "singular", "--subsystem", "vertical", "--theta2", "20", "--json")
+    assert code == 0 and json.loads(out) == {"points": []}
+
+
+def test_lines_json(capsys):
+    code, out, _ = run(capsys, "lines", "--json")
+    assert code == 0
+    lines = json.loads(out)["lines"]
+    assert {ln["mode"] for ln in lines} == {1, 2}
+    for ln in lines:
+        a, b = np.array(ln["theta2_deg"]), np.array(ln["theta3_deg"])
+        assert len(a) == len(b) > 1
+        assert np.all(np.abs(a) <= 180) and np.all(np.abs(b) <= 180)
+        assert np.hypot(np.diff(a), np.diff(b)).max() <= 0.25
+    code, out, _ = run(capsys, "lines", "--subsystem", "vertical", "--json")
+    assert json.loads(out) == {"lines": []}
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["singular", "--theta2", "nan"], "--theta2 must be finite [deg]"),
+        (["singular", "--theta2", "10", "--set", "foo=1"], "unknown parameter 'foo'"),
+        (["lines", "--set", "EI3=-2"], "EI3 must be > 0 N m^2"),
+        (["figures", "--fig", "3", "--out", "{file}/sub"], "cannot be created"),
+        (["figures", "--fig", "3", "--out", "{file}"], "is not a folder"),
+    ],
+)
+def test_bad_input_of_controllability_commands(capsys, tmp_path, argv, message):
+    (tmp_path / "afile").write_text("x")
+    argv = [a.replace("{file}", str(tmp_path / "afile")) for a in argv]
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and message in err and err.count("\n") == 1
+
+
+def test_unknown_subsystem_is_one_line():
+    r = subprocess.run(
+        [sys.executable, "-m", "flexmodel", "singular", "--subsystem", "lateral", "--theta2", "1"],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
+
+
+def test_figures_written(tmp_path, capsys):
+    code, out, _ = run(capsys, "figures", "--fig", "4", "--out", str(tmp_path / "figs"))
+    assert code == 0
+    for ext in ("png", "svg"):
+        path = tmp_path / "figs" / f"fig4.{ext}"
+        assert path.stat().st_size > 10_000
