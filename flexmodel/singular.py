@@ -335,11 +335,12 @@ def _roots_on_cut(
                 t = 0.0 if a == 0 else a / (a - b)
                 cand.append(j + t)
             elif j > 0 and abs(a) <= abs(fi[j - 1]) and abs(a) <= abs(b) and abs(a) < 1e-3 * scale:
-                cand.append(float(j))  # near-tangency: a local minimum of |f|
+                # near-tangency: a local minimum of |f| may hide two close roots
+                cand += [j - 0.5, float(j), j + 0.5]
         if fi[-1] == 0:
             cand.append(float(len(grid) - 1))
         for c in cand:
-            j = min(int(c), len(grid) - 2)
+            j = min(int(math.floor(c)), len(grid) - 2)
             t = c - j
             x0 = grid[j] + t * h
             phi0 = phi[j, :, i] if t < 0.5 else phi[j + 1, :, i]
