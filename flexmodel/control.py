@@ -1,0 +1,477 @@
+"""Closed loop: velocity servo (Eq. 12-13), optimal gains (Eq. 14), closed-loop poles.
+
+The design plant (fixed so that every number is comparable)::
+
+    M(theta) q'' + L Lambda L^T q' + K q = L Lambda u        Eq. (13), u = dtheta_c
+    u' = v                                                   the command as a state
+    x = [q; q'; u],   x' = A x + B v
+
+(``n = 2 nq + nj`` states: 7 for the horizontal subsystem).  The cost is
+``J = int x^T Q x + v^T R v dt`` averaged over ``x(0)`` with covariance
+``X0 = I``: ``J = trace(P X0)``.
+
+* :func:`lqr` -- the unrestricted optimum ``v = -K x``, by Newton-Kleinman
+  iterations whose Lyapunov equations are solved by a CasADi Function
+  (Kronecker form), started from Bass's stabilising gain.
+* :func:`structured` -- the paper's law: Eq. (14) differentiated is
+  ``v = -(Fit theta + Fie e + Fpt theta' + Fpe e')``, the gain restricted to
+  a zero entry on ``u``; solved with ``casadi.nlpsol`` (IPOPT), the cost
+  through a Lyapunov equation and gradients by CasADi.
+
+Both refuse a configuration where the plant is not stabilisable: on a
+singular line the lost mode's pair sits on the imaginary axis whatever the
+gain.  The PBH test ``sigma_min([A - lambda I, B]) / ||[A, B]||`` below
+:data:`STABILIZABILITY_TOL` at an eigenvalue with ``Re >= 0`` (to rounding)
+raises :class:`NotStabilizableError` instead of returning a wrong gain (SciPy's
+Riccati solver returns one silently there).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cache
+from itertools import permutations
+
+import casadi as ca
+import numpy as np
+
+from .errors import FlexmodelError
+from .model import subsystem
+from .params import Flebot2Params
+
+__all__ = [
+    "STABILIZABILITY_TOL",
+    "NotStabilizableError",
+    "Weights",
+    "default_weights",
+    "design_plant",
+    "lqr",
+    "structured",
+    "LQResult",
+    "closed_loop_modes",
+    "ModePole",
+]
+
+#: PBH threshold: the plant is not stabilisable when an eigenvalue with
+#: non-negative real part (to rounding) has sigma_min([A - lam I, B]) below
+#: this times ||[A, B]||_2.
+STABILIZABILITY_TOL = 1e-9
+#: Eigenvalues with Re > -this * |lam| count as on the imaginary axis.
+AXIS_TOL = 1e-9
+
+
+class NotStabilizableError(FlexmodelError):
+    """No gain stabilises the design plant (a mode is uncontrollable).
+
+    Attributes
+    ----------
+    poles : ndarray
+        The eigenvalues on the imaginary axis that no gain can move.
+    pbh : float
+        The PBH measure at them (below :data:`STABILIZABILITY_TOL`).
+    """
+
+    def __init__(self, message: str, poles: np.ndarray, pbh: float) -> None:
+        super().__init__(message)
+        self.poles = poles
+        self.pbh = pbh
+
+
+@dataclass(frozen=True)
+class Weights:
+    """LQ weights ``Q`` (n x n, on ``x = [q; q'; u]``) and ``R`` (nj x nj)."""
+
+    Q: np.ndarray
+    R: np.ndarray
+
+
+#: Bryson's rule maxima of the default weights: joint angle [rad], elastic
+#: deflection [m], joint rate [rad/s], deflection rate [m/s], command [rad/s],
+#: command rate [rad/s^2].
+BRYSON_MAX = {"theta": 0.1, "e": 0.005, "dtheta": 1.0, "de": 0.15, "u": 1.0, "v": 10.0}
+
+
+def default_weights(name: str) -> Weights:
+    """Bryson's-rule weights ``Q = diag(1/x_max^2)``, ``R = diag(1/v_max^2)``.
+
+    With :data:`BRYSON_MAX`: 0.1 rad per joint angle, 5 mm per elastic
+    deflection, 1 rad/s per joint rate, 0.15 m/s per deflection rate, 1 rad/s
+    per velocity command and 10 rad/s^2 per command rate.
+    """
+    sub = subsystem(name)
+    nj, m = sub.n_joints, sub.n_elastic
+    mx = BRYSON_MAX
+    diag = (
+        [mx["theta"]] * nj + [mx["e"]] * m + [mx["dtheta"]] * nj + [mx["de"]] * m + [mx["u"]] * nj
+    )
+    Q = np.diag(1.0 / np.square(diag))
+    R = np.eye(nj) / mx["v"] ** 2
+    return Weights(Q, R)
+
+
+@cache
+def _plant_function(name: str, damping_ratio: float) -> ca.Function:
+    sub = subsystem(name, damping_ratio)
+    theta, p = ca.SX.sym("theta", 3), ca.SX.sym("p", 18)
+    nq, nj = len(sub.coordinates), sub.n_joints
+    M = sub.M(theta, p)
+    K = sub.K(theta, p)
+    L = ca.SX(sub.L)
+    lam_names = ("Lambda1",) if name == "horizontal" else ("Lambda2", "Lambda3")
+    from .params import PARAM_NAMES
+
+    Lam = ca.diag(ca.vertcat(*[p[PARAM_NAMES.index(n)] for n in lam_names]))
+    D = L @ Lam @ L.T
+    b = sub.blocks(theta, p)
+    D22 = sub._damping(b["M22"], b["K22"])
+    Dfull = D + ca.diagcat(ca.SX(nj, nj), D22)
+    Minv = ca.inv_minor(M) if nq <= 4 else ca.inv(M)
+    A = ca.blockcat(
+        [
+            [ca.SX(nq, nq), ca.SX.eye(nq), ca.SX(nq, nj)],
+            [-Minv @ K, -Minv @ Dfull, Minv @ L @ Lam],
+            [ca.SX(nj, nq), ca.SX(nj, nq), ca.SX(nj, nj)],
+        ]
+    )
+    B = ca.vertcat(ca.SX(2 * nq, nj), ca.SX.eye(nj))
+    return ca.Function(f"design_plant_{name}", [theta, p], [A, B], ["theta", "p"], ["A", "B"])
+
+
+def design_plant(
+    name: str,
+    theta2: float,
+    theta3: float,
+    params: Flebot2Params | None = None,
+    damping_ratio: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Numeric (A, B) of the design plant at a configuration [rad]."""
+    sub = subsystem(name, damping_ratio)
+    theta, p = sub._args(theta2, theta3, params)
+    A, B = _plant_function(name, sub.damping_ratio)(theta, p)
+    return np.array(A), np.array(B)
+
+
+# ---------------------------------------------------------------------------
+# Lyapunov and Riccati
+# ---------------------------------------------------------------------------
+
+
+@cache
+def _lyapunov_function(n: int) -> ca.Function:
+    """CasADi Function (Ac, W) -> P with Ac^T P + P Ac + W = 0 (Kronecker form)."""
+    Ac, W = ca.MX.sym("Ac", n, n), ca.MX.sym("W", n, n)
+    I = ca.MX.eye(n)
+    # vec(Ac^T P + P Ac) = (I kron Ac^T + Ac^T kron I) vec(P), column-major vec
+    Lop = ca.kron(I, Ac.T) + ca.kron(Ac.T, I)
+    vecP = ca.solve(Lop, -ca.vec(W), "lapacklu", {})
+    P = ca.reshape(vecP, n, n)
+    return ca.Function("lyapunov", [Ac, W], [(P + P.T) / 2], ["Ac", "W"], ["P"])
+
+
+def lyapunov(Ac: np.ndarray, W: np.ndarray) -> np.ndarray:
+    """Solve ``Ac^T P + P Ac + W = 0`` (CasADi, Kronecker form)."""
+    return np.array(_lyapunov_function(Ac.shape[0])(Ac, W))
+
+
+def pbh_measure(A: np.ndarray, B: np.ndarray) -> tuple[float, np.ndarray]:
+    """Smallest PBH measure over eigenvalues with Re >= 0 (to rounding).
+
+    Returns (measure, eigenvalues attaining it and their conjugates).
+    """
+    lam = np.linalg.eigvals(A)
+    scale = np.linalg.norm(np.hstack([A, B]), 2)
+    worst, at = math.inf, np.array([])
+    n = A.shape[0]
+    for lv in lam:
+        if lv.real < -AXIS_TOL * max(abs(lv), 1.0):
+            continue
+        s = np.linalg.svd(np.hstack([A - lv * np.eye(n), B]), compute_uv=False)[-1] / scale
+        if s < worst:
+            worst, at = s, np.array([lv, np.conj(lv)])
+    return worst, at
+
+
+def check_stabilizable(A: np.ndarray, B: np.ndarray) -> None:
+    """Raise NotStabilizableError if the PBH test fails on the closed right half-plane."""
+    eta, at = pbh_measure(A, B)
+    if eta < STABILIZABILITY_TOL:
+        w = abs(at[0].imag) if len(at) else float("nan")
+        raise NotStabilizableError(
+            f"the design plant is not stabilisable: the pair +-{w:.6g}j rad/s is "
+            f"uncontrollable (PBH measure {eta:.2e} < {STABILIZABILITY_TOL:g})",
+            at,
+            eta,
+        )
+
+
+def _hamiltonian_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Gain from the stable invariant subspace of the Hamiltonian (eigenvectors)."""
+    n = A.shape[0]
+    G = B @ np.linalg.solve(R, B.T)
+    H = np.block([[A, -G], [-Q, -A.T]])
+    lam, V = np.linalg.eig(H)
+    stable = np.argsort(lam.real)[:n]
+    X1, X2 = V[:n, stable], V[n:, stable]
+    P = np.real(X2 @ np.linalg.inv(X1))
+    return np.linalg.solve(R, B.T @ (P + P.T) / 2)
+
+
+def _initial_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """A stabilising gain to start Newton-Kleinman: a small joint PI, else the Hamiltonian's."""
+    nj = B.shape[1]
+    n = A.shape[0]
+    m = (n - nj) // 2 - nj
+    try:
+        w = _structured_start(A, B, nj, m)
+        return _structured_gain(w, nj, m)
+    except FlexmodelError:
+        K = _hamiltonian_gain(A, B, Q, R)
+        if not np.all(np.linalg.eigvals(A - B @ K).real < 0):
+            raise
+        return K
+
+
+@dataclass(frozen=True)
+class LQResult:
+    """A gain ``v = -K x`` on the design plant and what it achieves."""
+
+    K: np.ndarray  # (nj, n)
+    P: np.ndarray  # cost matrix, J = trace(P X0)
+    cost: float  # trace(P) (X0 = I)
+    poles: np.ndarray  # eigenvalues of A - B K
+    iterations: int
+
+
+def lqr(
+    A: np.ndarray,
+    B: np.ndarray,
+    Q: np.ndarray,
+    R: np.ndarray,
+    tol: float = 1e-13,
+    max_iter: int = 60,
+) -> LQResult:
+    """Unrestricted LQR by Newton-Kleinman (CasADi Lyapunov solves).
+
+    Raises
+    ------
+    NotStabilizableError
+        If the PBH test fails (see :data:`STABILIZABILITY_TOL`).
+    """
+    check_stabilizable(A, B)
+    Rinv = np.linalg.inv(R)
+    K = _initial_gain(A, B, Q, R)
+    P_old = None
+    last = math.inf
+    for it in range(1, max_iter + 1):  # noqa: B007 (the count is returned)
+        Ac = A - B @ K
+        P = lyapunov(Ac, Q + K.T @ R @ K)
+        K = Rinv @ B.T @ P
+        if P_old is not None:
+            change = np.abs(P - P_old).max() / np.abs(P).max()
+            # quadratic convergence down to rounding: stop at tol or on stagnation
+            if change <= tol or (change < 1e-9 and change >= last):
+                break
+            last = change
+        P_old = P
+    else:
+        raise FlexmodelError(f"Newton-Kleinman did not converge in {max_iter} iterations")
+    poles = np.linalg.eigvals(A - B @ K)
+    if not np.all(poles.real < 0):
+        raise NotStabilizableError(
+            "Newton-Kleinman ended with an unstable closed loop (the plant is at the "
+            "limit of stabilisability)",
+            poles[poles.real >= 0],
+            pbh_measure(A, B)[0],
+        )
+    return LQResult(K, P, float(np.trace(P)), poles, it)
+
+
+# ---------------------------------------------------------------------------
+# The structured law of Eq. (14)
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class StructuredResult(LQResult):
+    """The paper's law: ``v = -(Fit theta + Fie e + Fpt theta' + Fpe e')``."""
+
+    Fpt: np.ndarray = None  # type: ignore[assignment]
+    Fit: np.ndarray = None  # type: ignore[assignment]
+    Fpe: np.ndarray = None  # type: ignore[assignment]
+    Fie: np.ndarray = None  # type: ignore[assignment]
+    status: str = ""
+
+
+@cache
+def _structured_solver(n: int, nj: int, m: int) -> ca.Function:
+    """nlpsol over the free entries of K: diagonal Fit, Fpt; full Fie, Fpe."""
+    nq = nj + m
+    A, B = ca.MX.sym("A", n, n), ca.MX.sym("B", n, nj)
+    Q, R = ca.MX.sym("Q", n, n), ca.MX.sym("R", nj, nj)
+    fit, fpt = ca.MX.sym("fit", nj), ca.MX.sym("fpt", nj)
+    fie, fpe = ca.MX.sym("fie", nj, m), ca.MX.sym("fpe", nj, m)
+    K = ca.horzcat(ca.diag(fit), fie, ca.diag(fpt), fpe, ca.MX(nj, nj))
+    Ac = A - B @ K
+    P = _lyapunov_function(n)(Ac, Q + K.T @ R @ K)
+    # stability certificate: X with Ac X + X Ac^T + I = 0 is > 0 iff Ac is stable;
+    # an indefinite X (a trial step beyond the stability boundary) is an
+    # evaluation error for IPOPT (NaN), which then cuts the step
+    X = _lyapunov_function(n)(Ac.T, ca.MX.eye(n))
+    minors = ca.vertcat(*[ca.det(X[:k, :k]) for k in range(1, n + 1)])
+    stable = ca.mmin(minors) > 0
+    J = ca.if_else(stable, ca.trace(P), np.nan)
+    w = ca.vertcat(fit, ca.vec(fie), fpt, ca.vec(fpe))
+    par = ca.vertcat(ca.vec(A), ca.vec(B), ca.vec(Q), ca.vec(R))
+    nlp = {"x": w, "f": J, "p": par}
+    del nq
+    opts = {
+        "ipopt.print_level": 0,
+        "print_time": False,
+        "ipopt.hessian_approximation": "limited-memory",
+        "ipopt.tol": 1e-10,
+        "ipopt.max_iter": 500,
+        "ipopt.sb": "yes",
+        "show_eval_warnings": False,
+    }
+    return ca.nlpsol("structured_lq", "ipopt", nlp, opts)
+
+
+def _split(w: np.ndarray, nj: int, m: int):
+    """(fit, Fie, fpt, Fpe) from the decision vector of the structured design."""
+    fit, fie = w[:nj], w[nj : nj + nj * m].reshape((nj, m), order="F")
+    off = nj + nj * m
+    fpt, fpe = w[off : off + nj], w[off + nj :].reshape((nj, m), order="F")
+    return fit, fie, fpt, fpe
+
+
+def _structured_gain(w: np.ndarray, nj: int, m: int) -> np.ndarray:
+    """K = [Fit, Fie, Fpt, Fpe, 0] on x = [theta, e, theta', e', u]."""
+    fit, fie, fpt, fpe = _split(w, nj, m)
+    return np.hstack([np.diag(fit), fie, np.diag(fpt), fpe, np.zeros((nj, nj))])
+
+
+def _structured_start(A: np.ndarray, B: np.ndarray, nj: int, m: int) -> np.ndarray:
+    """A stabilising structured gain: small diagonal joint PI, no elastic feedback."""
+    n = A.shape[0]
+    for scale in (1.0, 0.3, 0.1, 0.03, 0.01):
+        fit = np.full(nj, 0.5 * scale)
+        fpt = np.full(nj, 1.0 * scale)
+        K = np.zeros((nj, n))
+        K[:, :nj] = np.diag(fit)
+        K[:, nj + m : 2 * nj + m] = np.diag(fpt)
+        if np.all(np.linalg.eigvals(A - B @ K).real < 0):
+            return np.concatenate([fit, np.zeros(nj * m), fpt, np.zeros(nj * m)])
+    raise FlexmodelError("no stabilising joint PI gain found to start the structured design")
+
+
+def structured(
+    A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, nj: int
+) -> StructuredResult:
+    """The optimal gain of the paper's law (Eq. 14), ``K`` with a zero block on ``u``.
+
+    Raises
+    ------
+    NotStabilizableError
+        If the PBH test fails.
+    """
+    check_stabilizable(A, B)
+    n = A.shape[0]
+    m = (n - nj) // 2 - nj
+    solver = _structured_solver(n, nj, m)
+    w0 = _structured_start(A, B, nj, m)
+    par = np.concatenate([A.ravel("F"), B.ravel("F"), Q.ravel("F"), R.ravel("F")])
+    sol = solver(x0=w0, p=par)
+    status = solver.stats()["return_status"]
+    w = np.array(sol["x"]).ravel()
+    fit, fie, fpt, fpe = _split(w, nj, m)
+    K = _structured_gain(w, nj, m)
+    poles = np.linalg.eigvals(A - B @ K)
+    if not np.all(poles.real < 0):
+        raise FlexmodelError(f"structured design ended unstable (IPOPT: {status})")
+    P = lyapunov(A - B @ K, Q + K.T @ R @ K)
+    return StructuredResult(
+        K, P, float(np.trace(P)), poles, int(solver.stats()["iter_count"]),
+        np.diag(fpt), np.diag(fit), fpe, fie, status,
+    )  # fmt: skip
+
+
+# ---------------------------------------------------------------------------
+# Mode tracking
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ModePole:
+    """The closed-loop pole pair of vibration mode ``mode`` (i-th clamped mode)."""
+
+    mode: int
+    real: float
+    imag: float  # >= 0; 0 for an overdamped mode (then ``real`` is the slower pole)
+    zeta: float  # -real / |pole|
+
+    @property
+    def pole(self) -> complex:
+        return complex(self.real, self.imag)
+
+
+def closed_loop_modes(
+    name: str,
+    theta2: float,
+    theta3: float,
+    poles: np.ndarray,
+    vectors: np.ndarray,
+    params: Flebot2Params | None = None,
+) -> list[ModePole]:
+    """Assign closed-loop eigenpairs to the vibration modes.
+
+    ``vectors[:, k]`` is the eigenvector of ``poles[k]`` on ``x = [q; q'; u]``.
+    Score of pole ``s_k`` for mode ``i``: the share of the eigenvector's
+    energy that is strain energy in the clamped mode ``phi_i``,
+    ``lambda_i |phi_i^T M22 v_e|^2 / (|s_k|^2 v_q^H M v_q + v_e^H K22 v_e)``
+    (about 1/2 for a pure vibration of mode ``i``; near 0 for the rigid-body
+    poles, which do not deform the arm, and for the fast servo pole, whose
+    energy is kinetic).  The assignment maximises the total score.
+    """
+    sub = subsystem(name)
+    nj, m = sub.n_joints, sub.n_elastic
+    nq = nj + m
+    mats = sub.matrices(theta2, theta3, params)
+    modes = sub.modes(theta2, theta3, params)
+    phi, lam_c = modes.clamped_shapes, modes.clamped_rad_s**2
+    M, M22, K22 = mats["M"], mats["M22"], mats["K22"]
+    cand = [k for k in range(len(poles)) if poles[k].imag >= -1e-12 * abs(poles[k])]
+    score = np.zeros((m, len(cand)))
+    for c, k in enumerate(cand):
+        vq = vectors[:nq, k]
+        ve = vq[nj:]
+        kinetic = abs(poles[k]) ** 2 * float(np.real(np.conj(vq) @ M @ vq))
+        strain = float(np.real(np.conj(ve) @ K22 @ ve))
+        eta = phi.T @ M22 @ ve
+        score[:, c] = lam_c * np.abs(eta) ** 2 / max(kinetic + strain, 1e-300)
+    best, pick = -1.0, None
+    for perm in permutations(range(len(cand)), m):
+        s = sum(score[i, perm[i]] for i in range(m))
+        if s > best:
+            best, pick = s, perm
+    out = []
+    assert pick is not None
+    for i in range(m):
+        k = cand[pick[i]]
+        lam = poles[k]
+        if abs(lam.imag) <= 1e-9 * abs(lam):
+            # overdamped: among the real poles of this mode, report the slower
+            reals = [
+                cand[c]
+                for c in range(len(cand))
+                if abs(poles[cand[c]].imag) <= 1e-9 * abs(poles[cand[c]])
+                and score[i, c] >= 0.5 * score[i, pick[i]]
+                and c not in [pick[j] for j in range(m) if j != i]
+            ]
+            lam = max((poles[r] for r in reals), key=lambda z: z.real)
+            out.append(ModePole(i + 1, float(lam.real), 0.0, 1.0))
+        else:
+            out.append(
+                ModePole(i + 1, float(lam.real), float(abs(lam.imag)), float(-lam.real / abs(lam)))
+            )
+    return out
