@@ -1,0 +1,293 @@
+"""The closed loop at one configuration, the step experiment of Section 5, damping bands.
+
+:func:`closed_loop` designs a law (``"lqr"`` or ``"structured"``, Eq. 14) on
+the design plant of :mod:`flexmodel.control` and reports poles, per-mode
+poles, gains and cost -- or, where the plant is not stabilisable, the
+uncontrollable pair that no gain can move.
+
+:func:`step_response` simulates the experiment of Section 5: the ``theta1``
+reference steps from 0 to 10 deg.  The structured law is simulated as Eq.
+(14) is written, in velocity form with one controller integrator per input:
+``u = dtheta_c`` jumps by ``Fpt * step`` at ``t = 0`` (the kick of the
+proportional term on a reference step), then ``u' = -(Fit (theta - theta_d)
++ Fie e + Fpt theta' + Fpe e')``.  The LQR law is ``v = -K (x - x_ref)``.
+The linear closed loop is integrated exactly (matrix exponential on a uniform
+grid).  :func:`identify_damping` estimates each mode's damping ratio from the
+simulated response alone: projection of the deflections on the clamped modes
+and a logarithmic-decrement fit of the peaks.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from .control import (
+    LQResult,
+    ModePole,
+    NotStabilizableError,
+    StructuredResult,
+    Weights,
+    closed_loop_modes,
+    default_weights,
+    design_plant,
+    lqr,
+    structured,
+)
+from .errors import ConfigurationError
+from .model import check_angle, subsystem
+from .params import Flebot2Params
+
+__all__ = [
+    "ClosedLoop",
+    "closed_loop",
+    "StepResponse",
+    "step_response",
+    "identify_damping",
+    "low_damping_bands",
+]
+
+LAWS = ("lqr", "structured")
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """A designed law at one configuration (angles in rad).
+
+    When ``stabilizable`` is False, ``gain`` and ``poles`` are None and
+    ``modes`` holds the uncontrollable pair for the mode it belongs to (and
+    None for the others).
+    """
+
+    name: str
+    law: str
+    theta2: float
+    theta3: float
+    weights: Weights
+    stabilizable: bool
+    gain: LQResult | None
+    poles: np.ndarray | None
+    modes: list[ModePole | None]
+    uncontrollable: np.ndarray = field(default_factory=lambda: np.array([]))
+    A: np.ndarray | None = None
+    B: np.ndarray | None = None
+
+
+def _law(law: str) -> str:
+    if law not in LAWS:
+        raise ConfigurationError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
+    return law
+
+
+def closed_loop(
+    name: str,
+    theta2: float,
+    theta3: float,
+    params: Flebot2Params | None = None,
+    law: str = "lqr",
+    weights: Weights | None = None,
+) -> ClosedLoop:
+    """Design ``law`` on the design plant at (theta2, theta3) [rad]."""
+    _law(law)
+    t2, t3 = check_angle("theta2", theta2), check_angle("theta3", theta3)
+    par = Flebot2Params() if params is None else params
+    w = default_weights(name) if weights is None else weights
+    A, B = design_plant(name, t2, t3, par)
+    sub = subsystem(name)
+    try:
+        res = lqr(A, B, w.Q, w.R) if law == "lqr" else structured(A, B, w.Q, w.R, sub.n_joints)
+    except NotStabilizableError as exc:
+        freqs = sub.modes(t2, t3, par).clamped_rad_s
+        modes: list[ModePole | None] = [None] * sub.n_elastic
+        if len(exc.poles):
+            om = abs(exc.poles[0].imag)
+            i = int(np.argmin(np.abs(freqs - om)))
+            modes[i] = ModePole(i + 1, float(exc.poles[0].real), om, 0.0)
+        return ClosedLoop(name, law, t2, t3, w, False, None, None, modes, exc.poles, A, B)
+    lam, V = np.linalg.eig(A - B @ res.K)
+    modes = list(closed_loop_modes(name, t2, t3, lam, V, par))
+    return ClosedLoop(name, law, t2, t3, w, True, res, lam, modes, np.array([]), A, B)
+
+
+@dataclass(frozen=True)
+class StepResponse:
+    """Simulated step of the theta1 reference (horizontal subsystem)."""
+
+    t: np.ndarray  # [s]
+    x: np.ndarray  # (len(t), n) states [q; q'; u]
+    v: np.ndarray  # command rate [rad/s^2]
+    step_rad: float
+    loop: ClosedLoop
+    coordinates: tuple[str, ...]
+
+    @property
+    def theta1(self) -> np.ndarray:
+        return self.x[:, 0]
+
+    @property
+    def deflections(self) -> np.ndarray:
+        """Elastic coordinates e(t) [m], (len(t), m)."""
+        sub = subsystem(self.loop.name)
+        return self.x[:, sub.n_joints : len(sub.coordinates)]
+
+
+def step_response(
+    theta2: float,
+    theta3: float,
+    params: Flebot2Params | None = None,
+    law: str = "structured",
+    step_deg: float = 10.0,
+    duration: float = 6.0,
+    dt: float = 1e-3,
+    weights: Weights | None = None,
+) -> StepResponse:
+    """Step the theta1 reference by ``step_deg`` at (theta2, theta3) [rad].
+
+    Raises
+    ------
+    NotStabilizableError
+        On a singular line (no law stabilises the plant there).
+    """
+    name = "horizontal"
+    if not (duration > 0 and dt > 0 and duration / dt <= 1e7):
+        raise ConfigurationError(f"need duration > 0 s and 0 < dt, got {duration}, {dt}")
+    loop = closed_loop(name, theta2, theta3, params, law, weights)
+    if not loop.stabilizable:
+        raise NotStabilizableError(
+            f"no law stabilises the plant at theta2={theta2}, theta3={theta3} rad",
+            loop.uncontrollable,
+            0.0,
+        )
+    assert loop.gain is not None and loop.A is not None and loop.B is not None
+    A, B, K = loop.A, loop.B, loop.gain.K
+    n = A.shape[0]
+    step = math.radians(check_angle("step_deg", step_deg, "deg"))
+    x_ref = np.zeros(n)
+    x_ref[0] = step
+    x0 = np.zeros(n)
+    if law == "structured":
+        assert isinstance(loop.gain, StructuredResult)
+        x0[-1] = float(loop.gain.Fpt[0, 0]) * step  # the kick of Fpt on the step
+    Acl = A - B @ K
+    steps = int(round(duration / dt))
+    Phi = scipy.linalg.expm(Acl * dt)
+    x = np.empty((steps + 1, n))
+    x[0] = x0
+    dx = x0 - x_ref
+    for k in range(1, steps + 1):
+        dx = Phi @ dx
+        x[k] = x_ref + dx
+    v = -(x - x_ref) @ K.T
+    t = dt * np.arange(steps + 1)
+    return StepResponse(t, x, v[:, 0], step, loop, subsystem(name).coordinates)
+
+
+def identify_damping(
+    resp: StepResponse, params: Flebot2Params | None = None, cycles: int = 10, floor: float = 0.05
+) -> list[dict[str, float]]:
+    """Damping ratio of each vibration mode estimated from the simulated response.
+
+    The deflections are projected on the clamped modes, ``eta = Phi^T M22 e``;
+    for mode ``i`` the peaks of ``|eta_i|`` over at most ``cycles`` periods,
+    while above ``floor`` times the first peak, give the decay rate ``s`` (a
+    least-squares line through ``log|peak|``) and the damped frequency
+    ``wd`` (peak spacing): ``zeta = s / hypot(s, wd)``.  NaN when fewer than
+    three peaks are available (an overdamped mode).
+    """
+    sub = subsystem(resp.loop.name)
+    t2, t3 = resp.loop.theta2, resp.loop.theta3
+    mats = sub.matrices(t2, t3, params)
+    phi = sub.modes(t2, t3, params).clamped_shapes
+    eta = resp.deflections @ (mats["M22"] @ phi)  # (T, m)
+    out = []
+    for i in range(sub.n_elastic):
+        y = eta[:, i] - eta[-1, i]
+        a = np.abs(y)
+        idx = np.flatnonzero((a[1:-1] > a[:-2]) & (a[1:-1] >= a[2:])) + 1
+        # refine each peak by a parabola through its neighbours
+        tp, ap = [], []
+        for k in idx:
+            y0, y1, y2 = a[k - 1], a[k], a[k + 1]
+            den = y0 - 2 * y1 + y2
+            d = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+            tp.append(resp.t[k] + d * (resp.t[1] - resp.t[0]))
+            ap.append(y1 - 0.25 * (y0 - y2) * d)
+        tp_arr, ap_arr = np.array(tp), np.array(ap)
+        if len(ap_arr) >= 2:
+            # start at the largest peak; |y| peaks every half period
+            j0 = int(np.argmax(ap_arr[: max(3, len(ap_arr) // 4)]))
+            keep = (np.arange(len(ap_arr)) >= j0) & (ap_arr >= floor * ap_arr[j0])
+            sel = np.flatnonzero(keep)[: 2 * cycles + 1]
+        else:
+            sel = np.array([], dtype=int)
+        if len(sel) < 3:
+            out.append({"mode": i + 1, "zeta": math.nan, "omega_d": math.nan, "peaks": len(sel)})
+            continue
+        ts, lg = tp_arr[sel], np.log(ap_arr[sel])
+        slope = np.polyfit(ts, lg, 1)[0]
+        half = np.mean(np.diff(ts))
+        wd = math.pi / half
+        s = -slope
+        out.append({"mode": i + 1, "zeta": s / math.hypot(s, wd), "omega_d": wd, "peaks": len(sel)})
+    return out
+
+
+def low_damping_bands(
+    theta2: float,
+    params: Flebot2Params | None = None,
+    threshold: float = 0.02,
+    n_scan: int = 3601,
+    weights: Weights | None = None,
+) -> dict[int, list[tuple[float, float]]]:
+    """Bands of theta3 (rad) where the LQR closed-loop damping of a mode is below ``threshold``.
+
+    For each mode, the intervals of theta3 in [-pi, pi] at the given
+    theta2 where ``zeta_i < threshold`` (or the plant is not stabilisable):
+    where control is lost in practice.  Edges refined by bisection to 1e-10 rad.
+    """
+    from .maps import closed_loop_modes_grid
+
+    t2 = check_angle("theta2", theta2)
+    if not 0 < threshold < 1:
+        raise ConfigurationError(f"threshold must be in (0, 1) [-], got {threshold}")
+    grid = np.linspace(-math.pi, math.pi, n_scan)
+
+    def zeta(t3: np.ndarray) -> np.ndarray:
+        z = closed_loop_modes_grid("horizontal", np.full_like(t3, t2), t3, params, weights)["zeta"]
+        return np.where(np.isnan(z), 0.0, z)
+
+    z = zeta(grid)
+    bands: dict[int, list[tuple[float, float]]] = {}
+    for i in range(z.shape[1]):
+        low = z[:, i] < threshold
+        out = []
+        j = 0
+        while j < len(grid):
+            if not low[j]:
+                j += 1
+                continue
+            k = j
+            while k + 1 < len(grid) and low[k + 1]:
+                k += 1
+            lo = grid[j] if j == 0 else _edge(zeta, i, grid[j - 1], grid[j], threshold)
+            hi = grid[k] if k == len(grid) - 1 else _edge(zeta, i, grid[k + 1], grid[k], threshold)
+            out.append((float(lo), float(hi)))
+            j = k + 1
+        bands[i + 1] = out
+    return bands
+
+
+def _edge(zeta, i: int, good: float, bad: float, threshold: float) -> float:
+    """Bisection for zeta_i = threshold between a good and a bad theta3."""
+    for _ in range(60):
+        mid = 0.5 * (good + bad)
+        if zeta(np.array([mid]))[0, i] < threshold:
+            bad = mid
+        else:
+            good = mid
+        if abs(good - bad) < 1e-10:
+            break
+    return 0.5 * (good + bad)
