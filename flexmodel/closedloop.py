@@ -204,7 +204,7 @@ def identify_damping(
     eta = resp.deflections @ (mats["M22"] @ phi)  # (T, m)
     out = []
     for i in range(sub.n_elastic):
-        y = eta[:, i] - eta[-1, i]
+        y = eta[:, i]  # the equilibrium has e = 0
         a = np.abs(y)
         idx = np.flatnonzero((a[1:-1] > a[:-2]) & (a[1:-1] >= a[2:])) + 1
         # refine each peak by a parabola through its neighbours

@@ -20,7 +20,7 @@ The design plant (fixed so that every number is comparable)::
 
 Both refuse a configuration where the plant is not stabilisable: on a
 singular line the lost mode's pair sits on the imaginary axis whatever the
-gain.  The PBH test ``sigma_min([A - lambda I, B]) / ||[A, B]||`` below
+gain.  A modal controllability (PBH) ``||w^H B|| / (||w|| ||B||)`` below
 :data:`STABILIZABILITY_TOL` at an eigenvalue with ``Re >= 0`` (to rounding)
 raises :class:`NotStabilizableError` instead of returning a wrong gain (SciPy's
 Riccati solver returns one silently there).
@@ -35,6 +35,7 @@ from itertools import permutations
 
 import casadi as ca
 import numpy as np
+import scipy.linalg
 
 from .errors import FlexmodelError
 from .model import subsystem
@@ -53,10 +54,14 @@ __all__ = [
     "ModePole",
 ]
 
-#: PBH threshold: the plant is not stabilisable when an eigenvalue with
-#: non-negative real part (to rounding) has sigma_min([A - lam I, B]) below
-#: this times ||[A, B]||_2.
-STABILIZABILITY_TOL = 1e-9
+#: The plant is not stabilisable when an eigenvalue with non-negative real
+#: part (to rounding) has modal controllability ||w^H B|| / (||w|| ||B||)
+#: below this (w its left eigenvector).  For FLEBOT II at point A the measure
+#: grows like 0.011 |d| at a distance d [rad] from the line, and the optimal
+#: cost like 3.6e3 / |d|: the band declared not stabilisable is |d| < ~1e-5
+#: rad (cost > 3.6e8), where Newton-Kleinman stops converging in double
+#: precision.
+STABILIZABILITY_TOL = 1e-7
 #: Eigenvalues with Re > -this * |lam| count as on the imaginary axis.
 AXIS_TOL = 1e-9
 
@@ -68,14 +73,14 @@ class NotStabilizableError(FlexmodelError):
     ----------
     poles : ndarray
         The eigenvalues on the imaginary axis that no gain can move.
-    pbh : float
-        The PBH measure at them (below :data:`STABILIZABILITY_TOL`).
+    measure : float
+        Their modal controllability (below :data:`STABILIZABILITY_TOL`).
     """
 
-    def __init__(self, message: str, poles: np.ndarray, pbh: float) -> None:
+    def __init__(self, message: str, poles: np.ndarray, measure: float) -> None:
         super().__init__(message)
         self.poles = poles
-        self.pbh = pbh
+        self.measure = measure
 
 
 @dataclass(frozen=True)
@@ -174,34 +179,38 @@ def lyapunov(Ac: np.ndarray, W: np.ndarray) -> np.ndarray:
     return np.array(_lyapunov_function(Ac.shape[0])(Ac, W))
 
 
-def pbh_measure(A: np.ndarray, B: np.ndarray) -> tuple[float, np.ndarray]:
-    """Smallest PBH measure over eigenvalues with Re >= 0 (to rounding).
+def stabilizability_measure(A: np.ndarray, B: np.ndarray) -> tuple[float, np.ndarray]:
+    """Smallest modal controllability over the eigenvalues with Re >= 0 (to rounding).
 
-    Returns (measure, eigenvalues attaining it and their conjugates).
+    For each eigenvalue ``lam`` of ``A`` with ``Re lam >= -AXIS_TOL max(|lam|, 1)``
+    and left eigenvector ``w``: ``c = ||w^H B|| / (||w|| ||B||)`` (scale-free,
+    in [0, 1]; 0 exactly when ``lam`` is uncontrollable, the PBH test).
+    Returns (min c, that eigenvalue and its conjugate); ``(inf, [])`` when
+    every eigenvalue is stable.
     """
-    lam = np.linalg.eigvals(A)
-    scale = np.linalg.norm(np.hstack([A, B]), 2)
+    lam, wl = scipy.linalg.eig(A, left=True, right=False)
+    nb = np.linalg.norm(B)
     worst, at = math.inf, np.array([])
-    n = A.shape[0]
-    for lv in lam:
+    for k, lv in enumerate(lam):
         if lv.real < -AXIS_TOL * max(abs(lv), 1.0):
             continue
-        s = np.linalg.svd(np.hstack([A - lv * np.eye(n), B]), compute_uv=False)[-1] / scale
-        if s < worst:
-            worst, at = s, np.array([lv, np.conj(lv)])
+        w = wl[:, k]
+        c = float(np.linalg.norm(np.conj(w) @ B) / (np.linalg.norm(w) * nb))
+        if c < worst:
+            worst, at = c, np.array([lv, np.conj(lv)])
     return worst, at
 
 
 def check_stabilizable(A: np.ndarray, B: np.ndarray) -> None:
-    """Raise NotStabilizableError if the PBH test fails on the closed right half-plane."""
-    eta, at = pbh_measure(A, B)
-    if eta < STABILIZABILITY_TOL:
+    """Raise NotStabilizableError if an eigenvalue on the axis is uncontrollable."""
+    c, at = stabilizability_measure(A, B)
+    if c < STABILIZABILITY_TOL:
         w = abs(at[0].imag) if len(at) else float("nan")
         raise NotStabilizableError(
             f"the design plant is not stabilisable: the pair +-{w:.6g}j rad/s is "
-            f"uncontrollable (PBH measure {eta:.2e} < {STABILIZABILITY_TOL:g})",
+            f"uncontrollable (modal controllability {c:.2e} < {STABILIZABILITY_TOL:g})",
             at,
-            eta,
+            c,
         )
 
 
@@ -218,18 +227,20 @@ def _hamiltonian_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray
 
 
 def _initial_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """A stabilising gain to start Newton-Kleinman: a small joint PI, else the Hamiltonian's."""
-    nj = B.shape[1]
-    n = A.shape[0]
-    m = (n - nj) // 2 - nj
+    """A stabilising gain to start Newton-Kleinman.
+
+    The gain from the Hamiltonian's stable invariant subspace (near-optimal:
+    Newton-Kleinman then converges quadratically), else a small joint PI.
+    """
     try:
-        w = _structured_start(A, B, nj, m)
-        return _structured_gain(w, nj, m)
-    except FlexmodelError:
         K = _hamiltonian_gain(A, B, Q, R)
-        if not np.all(np.linalg.eigvals(A - B @ K).real < 0):
-            raise
-        return K
+        if np.all(np.isfinite(K)) and np.all(np.linalg.eigvals(A - B @ K).real < 0):
+            return K
+    except np.linalg.LinAlgError:
+        pass
+    nj = B.shape[1]
+    m = (A.shape[0] - nj) // 2 - nj
+    return _structured_gain(_structured_start(A, B, nj, m), nj, m)
 
 
 @dataclass(frozen=True)
@@ -249,7 +260,7 @@ def lqr(
     Q: np.ndarray,
     R: np.ndarray,
     tol: float = 1e-13,
-    max_iter: int = 60,
+    max_iter: int = 200,
 ) -> LQResult:
     """Unrestricted LQR by Newton-Kleinman (CasADi Lyapunov solves).
 
@@ -282,7 +293,7 @@ def lqr(
             "Newton-Kleinman ended with an unstable closed loop (the plant is at the "
             "limit of stabilisability)",
             poles[poles.real >= 0],
-            pbh_measure(A, B)[0],
+            stabilizability_measure(A, B)[0],
         )
     return LQResult(K, P, float(np.trace(P)), poles, it)
 
@@ -328,7 +339,7 @@ def _structured_solver(n: int, nj: int, m: int) -> ca.Function:
     opts = {
         "ipopt.print_level": 0,
         "print_time": False,
-        "ipopt.hessian_approximation": "limited-memory",
+        "ipopt.hessian_approximation": "exact",
         "ipopt.tol": 1e-10,
         "ipopt.max_iter": 500,
         "ipopt.sb": "yes",

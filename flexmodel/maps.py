@@ -17,17 +17,13 @@ from itertools import permutations
 
 import numpy as np
 
-from .control import Weights, _plant_function, default_weights
+from .control import AXIS_TOL, STABILIZABILITY_TOL, Weights, _plant_function, default_weights
 from .controllability import sigma_grid
 from .errors import ConfigurationError
 from .model import subsystem
 from .params import Flebot2Params
 
-__all__ = ["sigma", "closed_loop_real_parts", "closed_loop_modes_grid", "AXIS_TOL_MAP"]
-
-#: A Hamiltonian eigenvalue with |Re| <= this * |lambda| is on the imaginary
-#: axis: the configuration is not stabilisable (NaN in the maps).
-AXIS_TOL_MAP = 1e-9
+__all__ = ["sigma", "closed_loop_real_parts", "closed_loop_modes_grid"]
 
 
 def _flat(theta2, theta3):
@@ -58,6 +54,15 @@ def _batched_matrices(name: str, t2: np.ndarray, t3: np.ndarray, p: np.ndarray):
     return A, B, M, K
 
 
+def _stabilizable(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Batched version of :func:`flexmodel.control.check_stabilizable` (same test)."""
+    lam, Wl = np.linalg.eig(np.swapaxes(A, 1, 2))  # left eigenvectors of A
+    near = lam.real >= -AXIS_TOL * np.maximum(np.abs(lam), 1.0)
+    wb = np.linalg.norm(np.einsum("nik,nij->nkj", Wl, B), axis=2)  # ||w^T B|| per eigenvalue
+    c = wb / (np.linalg.norm(Wl, axis=1) * np.linalg.norm(B, axis=(1, 2))[:, None])
+    return ~np.any(near & (c < STABILIZABILITY_TOL), axis=1)
+
+
 def closed_loop_modes_grid(
     name: str,
     theta2,
@@ -86,8 +91,7 @@ def closed_loop_modes_grid(
     order = np.argsort(lam.real, axis=1)[:, :n]
     poles = np.take_along_axis(lam, order, axis=1)  # (N, n) closed-loop poles
     X = np.take_along_axis(V[:, :n, :], order[:, None, :], axis=2)  # (N, n, n)
-    on_axis = np.abs(lam.real) <= AXIS_TOL_MAP * np.abs(lam)
-    stabilizable = ~np.any(on_axis & (np.abs(lam) > 0), axis=1)
+    stabilizable = _stabilizable(A, B)
     # clamped modes, batched
     M22, K22 = M[:, nj:, nj:], K[:, nj:, nj:]
     Lc = np.linalg.cholesky(M22)
