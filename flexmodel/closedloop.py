@@ -101,14 +101,14 @@ def closed_loop(
         res = lqr(A, B, w.Q, w.R) if law == "lqr" else structured(A, B, w.Q, w.R, sub.n_joints)
     except NotStabilizableError as exc:
         freqs = sub.modes(t2, t3, par).clamped_rad_s
-        modes: list[ModePole | None] = [None] * sub.n_elastic
+        modes = [None] * sub.n_elastic
         if len(exc.poles):
             om = abs(exc.poles[0].imag)
             i = int(np.argmin(np.abs(freqs - om)))
             modes[i] = ModePole(i + 1, float(exc.poles[0].real), om, 0.0)
         return ClosedLoop(name, law, t2, t3, w, False, None, None, modes, exc.poles, A, B)
-    lam, V = np.linalg.eig(A - B @ res.K)
-    modes = list(closed_loop_modes(name, t2, t3, lam, V, par))
+    lam, mp = closed_loop_modes(name, t2, t3, A - B @ res.K, par)
+    modes: list[ModePole | None] = list(mp)
     return ClosedLoop(name, law, t2, t3, w, True, res, lam, modes, np.array([]), A, B)
 
 

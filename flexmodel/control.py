@@ -426,63 +426,117 @@ class ModePole:
         return complex(self.real, self.imag)
 
 
+def mode_scores(
+    poles: np.ndarray,
+    vectors: np.ndarray,
+    M: np.ndarray,
+    K22: np.ndarray,
+    phi: np.ndarray,
+    lam_c: np.ndarray,
+    nj: int,
+) -> np.ndarray:
+    """Batched scores ``(N, m, n)`` of each closed-loop pole for each vibration mode.
+
+    ``poles`` (N, n), ``vectors`` (N, n, n) with ``vectors[:, :, k]`` the
+    right eigenvector of pole ``k`` on ``x = [q; q'; u]``; ``M`` (N, nq, nq),
+    ``K22`` (N, m, m), clamped shapes ``phi`` (N, m, m), eigenvalues
+    ``lam_c`` (N, m).  The score is the share of the eigenvector's energy that
+    is strain energy in clamped mode ``i``:
+    ``lambda_i |phi_i^T M22 v_e|^2 / (|s|^2 v_q^H M v_q + v_e^H K22 v_e)``
+    (1/2 for a pure vibration of mode ``i``; near 0 for the rigid-body poles,
+    which do not deform the arm, and for the fast servo pole, whose energy is
+    kinetic).  Conjugates with negative imaginary part score ``-inf``.
+    """
+    nq = M.shape[1]
+    vq = vectors[:, :nq, :]
+    ve = vq[:, nj:, :]
+    kinetic = np.abs(poles) ** 2 * np.real(np.einsum("nik,nij,njk->nk", np.conj(vq), M, vq))
+    strain = np.real(np.einsum("nik,nij,njk->nk", np.conj(ve), K22, ve))
+    M22 = M[:, nj:, nj:]
+    eta = np.einsum("nji,njl,nlk->nik", phi, M22, ve)  # (N, m, n)
+    score = lam_c[:, :, None] * np.abs(eta) ** 2 / np.maximum(kinetic + strain, 1e-300)[:, None, :]
+    upper = poles.imag >= -1e-12 * np.abs(poles)  # one of each conjugate pair
+    return np.where(upper[:, None, :], score, -np.inf)
+
+
+def assign_modes(poles: np.ndarray, score: np.ndarray) -> dict[str, np.ndarray]:
+    """Batched assignment of poles to the vibration modes.
+
+    Two stages: the ``m`` poles with the largest total strain-energy share
+    ``sum_i score[i, k]`` are the vibration poles; among them the labels
+    maximise the sum of the *fractions* ``score[i, k] / sum_j score[j, k]``
+    (which clamped mode dominates each pole's deformation).  Near a singular
+    line the right eigenvector of the nearly uncontrollable pair is bent by
+    the gain, and only the fractions keep its label.
+
+    Returns ``real``, ``imag`` (>= 0), ``zeta`` of shape (N, m).  A mode whose
+    pole is real (overdamped) is reported with ``imag`` 0 and the real part of
+    its slower real pole (among the real poles scoring at least half as much
+    for that mode and not taken by another mode).
+    """
+    N, m, n = score.shape
+    s = np.where(np.isfinite(score), score, 0.0)
+    total = s.sum(axis=1)  # (N, n)
+    total = np.where(np.isfinite(score[:, 0, :]), total, -np.inf)
+    top = np.argsort(-total, axis=1)[:, :m]  # (N, m) the vibration poles
+    frac = s / np.maximum(s.sum(axis=1, keepdims=True), 1e-300)
+    ftop = np.take_along_axis(frac, top[:, None, :].repeat(m, axis=1), axis=2)  # (N, m, m)
+    best = np.full(N, -np.inf)
+    pick = np.zeros((N, m), dtype=int)
+    for perm in permutations(range(m), m):
+        tot = sum(ftop[:, i, perm[i]] for i in range(m))
+        better = tot > best
+        best = np.where(better, tot, best)
+        pick[better] = np.take_along_axis(top, np.array(perm)[None, :].repeat(N, axis=0), axis=1)[
+            better
+        ]
+    chosen = np.take_along_axis(poles, pick, axis=1)
+    real, imag = chosen.real.copy(), np.abs(chosen.imag)
+    overdamped = imag <= 1e-9 * np.abs(chosen)
+    for k, i in zip(*np.nonzero(overdamped)):
+        others = set(pick[k]) - {pick[k, i]}
+        sc = s[k, i]
+        cand = [
+            j
+            for j in range(n)
+            if j not in others
+            and abs(poles[k, j].imag) <= 1e-9 * abs(poles[k, j])
+            and sc[j] >= 0.5 * sc[pick[k, i]]
+        ]
+        real[k, i] = max(poles[k, j].real for j in cand)
+        imag[k, i] = 0.0
+    zeta = np.where(overdamped, 1.0, -real / np.hypot(real, imag))
+    return {"real": real, "imag": imag, "zeta": zeta}
+
+
 def closed_loop_modes(
     name: str,
     theta2: float,
     theta3: float,
-    poles: np.ndarray,
-    vectors: np.ndarray,
+    Acl: np.ndarray,
     params: Flebot2Params | None = None,
-) -> list[ModePole]:
-    """Assign closed-loop eigenpairs to the vibration modes.
+) -> tuple[np.ndarray, list[ModePole]]:
+    """Closed-loop poles of ``Acl`` and their assignment to the vibration modes.
 
-    ``vectors[:, k]`` is the eigenvector of ``poles[k]`` on ``x = [q; q'; u]``.
-    Score of pole ``s_k`` for mode ``i``: the share of the eigenvector's
-    energy that is strain energy in the clamped mode ``phi_i``,
-    ``lambda_i |phi_i^T M22 v_e|^2 / (|s_k|^2 v_q^H M v_q + v_e^H K22 v_e)``
-    (about 1/2 for a pure vibration of mode ``i``; near 0 for the rigid-body
-    poles, which do not deform the arm, and for the fast servo pole, whose
-    energy is kinetic).  The assignment maximises the total score.
+    See :func:`mode_scores` (strain-energy share of each clamped mode in the
+    right eigenvectors) and :func:`assign_modes`.
     """
     sub = subsystem(name)
-    nj, m = sub.n_joints, sub.n_elastic
-    nq = nj + m
     mats = sub.matrices(theta2, theta3, params)
     modes = sub.modes(theta2, theta3, params)
-    phi, lam_c = modes.clamped_shapes, modes.clamped_rad_s**2
-    M, M22, K22 = mats["M"], mats["M22"], mats["K22"]
-    cand = [k for k in range(len(poles)) if poles[k].imag >= -1e-12 * abs(poles[k])]
-    score = np.zeros((m, len(cand)))
-    for c, k in enumerate(cand):
-        vq = vectors[:nq, k]
-        ve = vq[nj:]
-        kinetic = abs(poles[k]) ** 2 * float(np.real(np.conj(vq) @ M @ vq))
-        strain = float(np.real(np.conj(ve) @ K22 @ ve))
-        eta = phi.T @ M22 @ ve
-        score[:, c] = lam_c * np.abs(eta) ** 2 / max(kinetic + strain, 1e-300)
-    best, pick = -1.0, None
-    for perm in permutations(range(len(cand)), m):
-        s = sum(score[i, perm[i]] for i in range(m))
-        if s > best:
-            best, pick = s, perm
-    out = []
-    assert pick is not None
-    for i in range(m):
-        k = cand[pick[i]]
-        lam = poles[k]
-        if abs(lam.imag) <= 1e-9 * abs(lam):
-            # overdamped: among the real poles of this mode, report the slower
-            reals = [
-                cand[c]
-                for c in range(len(cand))
-                if abs(poles[cand[c]].imag) <= 1e-9 * abs(poles[cand[c]])
-                and score[i, c] >= 0.5 * score[i, pick[i]]
-                and c not in [pick[j] for j in range(m) if j != i]
-            ]
-            lam = max((poles[r] for r in reals), key=lambda z: z.real)
-            out.append(ModePole(i + 1, float(lam.real), 0.0, 1.0))
-        else:
-            out.append(
-                ModePole(i + 1, float(lam.real), float(abs(lam.imag)), float(-lam.real / abs(lam)))
-            )
-    return out
+    lam, V = np.linalg.eig(Acl)
+    score = mode_scores(
+        lam[None],
+        V[None],
+        mats["M"][None],
+        mats["K22"][None],
+        modes.clamped_shapes[None],
+        (modes.clamped_rad_s**2)[None],
+        sub.n_joints,
+    )
+    a = assign_modes(lam[None], score)
+    out = [
+        ModePole(i + 1, float(a["real"][0, i]), float(a["imag"][0, i]), float(a["zeta"][0, i]))
+        for i in range(sub.n_elastic)
+    ]
+    return lam, out

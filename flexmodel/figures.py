@@ -141,3 +141,77 @@ def save(fig: Figure, out: Path, stem: str) -> list[Path]:
     fig.savefig(paths[0], dpi=150)
     fig.savefig(paths[1])
     return paths
+
+
+def fig5(params: Flebot2Params | None = None, step_deg: float = 1.0) -> Figure:
+    """Fig. 5: -Re of the LQR closed-loop poles of modes 1 and 2 over (0, pi)^2."""
+    from .maps import closed_loop_modes_grid
+
+    t = np.radians(np.arange(step_deg / 2, 180, step_deg))
+    T2, T3 = np.meshgrid(t, t, indexing="xy")
+    g = closed_loop_modes_grid("horizontal", T2, T3, params)
+    lines = singular_lines("horizontal", params)
+    fig = Figure(figsize=(11, 4.6), layout="constrained")
+    axes = fig.subplots(1, 2)
+    for i, ax in enumerate(axes):
+        val = -g["real"][..., i]
+        pos = val[np.isfinite(val) & (val > 0)]
+        norm = LogNorm(vmin=max(pos.min(), pos.max() * 1e-6), vmax=pos.max())
+        mesh = ax.pcolormesh(
+            np.degrees(T2), np.degrees(T3), np.clip(val, norm.vmin, None), norm=norm,
+            shading="auto", cmap="magma", rasterized=True,
+        )  # fmt: skip
+        fig.colorbar(mesh, ax=ax, label=r"$-\mathrm{Re}\,s$ [1/s]")
+        for ln in lines:
+            if ln.mode != i + 1:
+                continue
+            for a, b in ln.pieces():
+                ax.plot(np.degrees(a), np.degrees(b), LINESTYLES[ln.mode], color="w", lw=0.9)
+        ax.set_xlim(0, 180)
+        ax.set_ylim(0, 180)
+        ax.set_aspect("equal")
+        ax.set_xlabel(r"$\theta_2$ [deg]")
+        ax.set_ylabel(r"$\theta_3$ [deg]")
+        ax.set_title(f"({'ab'[i]}) mode {i + 1}; its singular lines in white")
+    fig.suptitle(
+        "Fig. 5  Negative real parts of the closed-loop poles of the vibration modes "
+        f"(LQR on the design plant; {_param_note(params)})",
+        fontsize=10,
+    )
+    return fig
+
+
+def fig7(params: Flebot2Params | None = None, law: str = "structured") -> Figure:
+    """Fig. 7: simulated 10 deg step of theta1 at points A and B."""
+    from .closedloop import identify_damping, step_response
+
+    fig = Figure(figsize=(11, 6.5), layout="constrained")
+    axes = fig.subplots(2, 2, sharex=True)
+    for col, (name, (t2, t3)) in enumerate(POINTS.items()):
+        r = step_response(math.radians(t2), math.radians(t3), params, law=law, duration=4.0)
+        ident = identify_damping(r, params)
+        ax = axes[0, col]
+        ax.plot(r.t, np.degrees(r.theta1), color="k")
+        ax.axhline(10, color="0.6", lw=0.8, ls=":")
+        ax.set_ylabel(r"$\theta_1$ [deg]")
+        zs = ", ".join(
+            f"mode {m.mode}: zeta = {m.zeta:.4f}"
+            + (f" (identified {d['zeta']:.4f})" if np.isfinite(d["zeta"]) else "")
+            for m, d in zip(r.loop.modes, ident)
+        )
+        ax.set_title(
+            f"({'ab'[col]}) point {name}: theta2 = {t2:g} deg, theta3 = {t3:g} deg\n{zs}",
+            fontsize=9,
+        )
+        ax = axes[1, col]
+        e = r.deflections * 1e3
+        ax.plot(r.t, e[:, 0], label=r"$\delta z_2 = w_2$")
+        ax.plot(r.t, e[:, 1], label=r"$\delta z_3 = w_3$")
+        ax.set_ylabel("deflection [mm]")
+        ax.set_xlabel("time [s]")
+        ax.legend(fontsize=8)
+    fig.suptitle(
+        f"Fig. 7  Simulated step motion of 10 deg of theta1 ({law} law, Eq. 14; {_param_note(params)})",
+        fontsize=10,
+    )
+    return fig

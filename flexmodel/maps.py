@@ -13,11 +13,17 @@ which :func:`closed_loop_real_parts` uses to tell the vibration modes apart
 
 from __future__ import annotations
 
-from itertools import permutations
-
 import numpy as np
 
-from .control import AXIS_TOL, STABILIZABILITY_TOL, Weights, _plant_function, default_weights
+from .control import (
+    AXIS_TOL,
+    STABILIZABILITY_TOL,
+    Weights,
+    _plant_function,
+    assign_modes,
+    default_weights,
+    mode_scores,
+)
 from .controllability import sigma_grid
 from .errors import ConfigurationError
 from .model import subsystem
@@ -82,51 +88,23 @@ def closed_loop_modes_grid(
     w = default_weights(name) if weights is None else weights
     sub = subsystem(name)
     nj, m = sub.n_joints, sub.n_elastic
-    nq = nj + m
     A, B, M, K = _batched_matrices(name, t2, t3, par.vector())
-    N, n = A.shape[0], A.shape[1]
+    n = A.shape[1]
     G = B @ np.linalg.solve(w.R, np.swapaxes(B, 1, 2))
     H = np.block([[A, -G], [np.broadcast_to(-w.Q, A.shape), -np.swapaxes(A, 1, 2)]])
     lam, V = np.linalg.eig(H)
     order = np.argsort(lam.real, axis=1)[:, :n]
     poles = np.take_along_axis(lam, order, axis=1)  # (N, n) closed-loop poles
-    X = np.take_along_axis(V[:, :n, :], order[:, None, :], axis=2)  # (N, n, n)
+    X1 = np.take_along_axis(V[:, :n, :], order[:, None, :], axis=2)  # right eigenvectors
     stabilizable = _stabilizable(A, B)
     # clamped modes, batched
     M22, K22 = M[:, nj:, nj:], K[:, nj:, nj:]
-    Lc = np.linalg.cholesky(M22)
-    Li = np.linalg.inv(Lc)
+    Li = np.linalg.inv(np.linalg.cholesky(M22))
     lam_c, U = np.linalg.eigh(Li @ K22 @ np.swapaxes(Li, 1, 2))
     phi = np.swapaxes(Li, 1, 2) @ U  # (N, m, m), columns mass-normalised
-    vq, ve = X[:, :nq, :], X[:, nj:nq, :]
-    kinetic = np.abs(poles) ** 2 * np.real(np.einsum("nik,nij,njk->nk", np.conj(vq), M, vq))
-    strain = np.real(np.einsum("nik,nij,njk->nk", np.conj(ve), K22, ve))
-    eta = np.einsum("nji,njl,nlk->nik", phi, M22, ve)  # (N, m, n)
-    score = lam_c[:, :, None] * np.abs(eta) ** 2 / np.maximum(kinetic + strain, 1e-300)[:, None, :]
-    score = np.where((poles.imag >= -1e-12 * np.abs(poles))[:, None, :], score, -np.inf)
-    best = np.full(N, -np.inf)
-    pick = np.zeros((N, m), dtype=int)
-    for perm in permutations(range(n), m):
-        total = sum(score[:, i, perm[i]] for i in range(m))
-        better = total > best
-        best = np.where(better, total, best)
-        pick[better] = perm
-    chosen = np.take_along_axis(poles, pick, axis=1)  # (N, m)
-    real, imag = chosen.real.copy(), np.abs(chosen.imag)
-    overdamped = imag <= 1e-9 * np.abs(chosen)
-    for k, i in zip(*np.nonzero(overdamped)):
-        others = set(pick[k]) - {pick[k, i]}
-        sc = score[k, i]
-        cand = [
-            j
-            for j in range(n)
-            if j not in others
-            and abs(poles[k, j].imag) <= 1e-9 * abs(poles[k, j])
-            and sc[j] >= 0.5 * sc[pick[k, i]]
-        ]
-        real[k, i] = max(poles[k, j].real for j in cand)
-        imag[k, i] = 0.0
-    zeta = np.where(overdamped, 1.0, -real / np.hypot(real, imag))
+    score = mode_scores(poles, X1, M, K22, phi, lam_c, nj)
+    a = assign_modes(poles, score)
+    real, imag, zeta = a["real"], a["imag"], a["zeta"]
     bad = ~stabilizable
     for arr in (real, imag, zeta):
         arr[bad] = np.nan
