@@ -18,8 +18,9 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from . import controllability, singular
+from . import closedloop, controllability, singular
 from .errors import ConfigurationError, FlexmodelError
+from .figures import POINTS
 from .model import SUBSYSTEM_NAMES, check_angle, subsystem
 from .params import PARAM_NAMES, Flebot2Params, parse_assignments
 
@@ -166,6 +167,133 @@ def _cmd_lines(args: argparse.Namespace) -> int:
     return 0
 
 
+def _state_names(name: str) -> list[str]:
+    coords = list(subsystem(name).coordinates)
+    nj = subsystem(name).n_joints
+    return coords + ["d" + c for c in coords] + [f"u{i + 1}" for i in range(nj)]
+
+
+def _loop_json(loop: closedloop.ClosedLoop, params: Flebot2Params) -> dict[str, Any]:
+    modes = [
+        None if m is None else {"mode": m.mode, "real": m.real, "imag": m.imag, "zeta": m.zeta}
+        for m in loop.modes
+    ]
+    for i, m in enumerate(modes):
+        if m is None:
+            modes[i] = {"mode": i + 1, "real": None, "imag": None, "zeta": None}
+    out: dict[str, Any] = {
+        "subsystem": loop.name,
+        "theta2_deg": math.degrees(loop.theta2),
+        "theta3_deg": math.degrees(loop.theta3),
+        "law": loop.law,
+        "params": params.to_dict(),
+        "stabilizable": loop.stabilizable,
+        "state_order": _state_names(loop.name),
+        "poles": None if loop.poles is None else [[p.real, p.imag] for p in loop.poles],
+        "modes": modes,
+        "uncontrollable": [[p.real, p.imag] for p in loop.uncontrollable],
+        "K": None if loop.gain is None else loop.gain.K,
+        "cost": None if loop.gain is None else loop.gain.cost,
+        "Q": loop.weights.Q,
+        "R": loop.weights.R,
+    }
+    if loop.law == "structured":
+        g = loop.gain
+        for key in ("Fpt", "Fit", "Fpe", "Fie"):
+            out[key] = None if g is None else getattr(g, key)
+    return out
+
+
+def _cmd_poles(args: argparse.Namespace) -> int:
+    params = _params(args)
+    t2 = check_angle("--theta2", args.theta2, "deg")
+    t3 = check_angle("--theta3", args.theta3, "deg")
+    loop = closedloop.closed_loop(
+        args.subsystem, math.radians(t2), math.radians(t3), params, args.law
+    )
+    out = _loop_json(loop, params)
+    out["theta2_deg"], out["theta3_deg"] = t2, t3
+    if args.json:
+        print(json.dumps(_jsonable(out)))
+        return 0
+    print(f"{loop.law} law, {loop.name} subsystem at theta2 = {t2:g} deg, theta3 = {t3:g} deg")
+    if not loop.stabilizable:
+        print(
+            "NOT stabilisable: the pair "
+            + ", ".join(f"{p.real:.3g}{p.imag:+.6g}j" for p in loop.uncontrollable)
+            + " rad/s cannot be moved by any gain"
+        )
+    for m in loop.modes:
+        if m is not None:
+            print(f"mode {m.mode}: pole {m.real:.6g} {m.imag:+.6g}j rad/s, zeta = {m.zeta:.4g}")
+    if loop.gain is not None:
+        print(f"cost trace(P) = {loop.gain.cost:.8g}")
+        print("K = " + np.array2string(loop.gain.K, precision=6))
+    return 0
+
+
+def _point(args: argparse.Namespace) -> tuple[float, float]:
+    if args.point is not None:
+        if args.theta2 is not None or args.theta3 is not None:
+            raise ConfigurationError("give either --point or --theta2/--theta3, not both")
+        return POINTS[args.point]
+    if args.theta2 is None or args.theta3 is None:
+        raise ConfigurationError("give --point A|B or both --theta2 and --theta3 [deg]")
+    return check_angle("--theta2", args.theta2, "deg"), check_angle("--theta3", args.theta3, "deg")
+
+
+def _cmd_step(args: argparse.Namespace) -> int:
+    params = _params(args)
+    t2, t3 = _point(args)
+    plot = Path(args.plot) if args.plot else None
+    if plot is not None:
+        _writable_dir(str(plot.parent) if str(plot.parent) else ".")
+    r = closedloop.step_response(
+        math.radians(t2), math.radians(t3), params, law=args.law, duration=args.duration
+    )
+    ident = closedloop.identify_damping(r, params)
+    every = max(1, int(round(0.005 / (r.t[1] - r.t[0]))))
+    out = {
+        "theta2_deg": t2,
+        "theta3_deg": t3,
+        "law": args.law,
+        "step_deg": math.degrees(r.step_rad),
+        "modes": [
+            {"mode": m.mode, "real": m.real, "imag": m.imag, "zeta": m.zeta} for m in r.loop.modes
+        ],
+        "identified": ident,
+        "t_s": r.t[::every],
+        "theta1_deg": np.degrees(r.theta1[::every]),
+        "deflections_mm": {
+            c: r.deflections[::every, i] * 1e3 for i, c in enumerate(r.coordinates[1:])
+        },
+    }
+    if plot is not None:
+        from . import figures
+
+        fig = figures.step_figure(r, ident)
+        fig.savefig(plot, dpi=150)
+        out["plot"] = str(plot)
+    if args.json:
+        print(json.dumps(_jsonable(out)))
+        return 0
+    print(
+        f"step of {out['step_deg']:g} deg in theta1 at theta2 = {t2:g} deg, theta3 = {t3:g} deg ({args.law} law)"
+    )
+    for m, d in zip(r.loop.modes, ident):
+        print(
+            f"mode {m.mode}: pole zeta = {m.zeta:.4f}; identified from the response: "
+            + (
+                f"{d['zeta']:.4f} ({d['peaks']} peaks)"
+                if math.isfinite(d["zeta"])
+                else "none (fewer than 3 peaks: well damped)"
+            )
+        )
+    if plot is not None:
+        print(plot)
+    return 0
+
+
 def _writable_dir(path: str) -> Path:
     """The output folder, checked before any work is done (created if absent)."""
     out = Path(path)
@@ -255,12 +383,39 @@ def build_parser() -> argparse.ArgumentParser:
     _add_common(p)
     p.set_defaults(func=_cmd_lines)
 
+    p = sub.add_parser(
+        "poles",
+        help="closed-loop poles, gains and cost of a law at a configuration",
+        description="Design the law on the design plant (Eq. 13 with the command as a "
+        "state) and report the closed-loop poles, the per-mode poles and the gain.",
+    )
+    p.add_argument("--subsystem", choices=SUBSYSTEM_NAMES, default="horizontal")
+    p.add_argument("--theta2", type=float, required=True, metavar="DEG")
+    p.add_argument("--theta3", type=float, required=True, metavar="DEG")
+    p.add_argument("--law", choices=closedloop.LAWS, default="lqr")
+    _add_common(p)
+    p.set_defaults(func=_cmd_poles)
+
+    p = sub.add_parser(
+        "step",
+        help="simulate the 10 deg theta1 step of Section 5",
+        description="Step the theta1 reference from 0 to 10 deg and integrate the closed loop.",
+    )
+    p.add_argument("--point", choices=sorted(POINTS), help="the paper's point A or B")
+    p.add_argument("--theta2", type=float, metavar="DEG")
+    p.add_argument("--theta3", type=float, metavar="DEG")
+    p.add_argument("--law", choices=closedloop.LAWS, default="structured")
+    p.add_argument("--duration", type=float, default=6.0, metavar="S", help="simulated time [s]")
+    p.add_argument("--plot", metavar="FILE", help="write a plot of theta1 and the deflections")
+    _add_common(p)
+    p.set_defaults(func=_cmd_step)
+
     p = sub.add_parser("figures", help="write the paper's figures as PNG and SVG")
     p.add_argument(
         "--fig",
         type=int,
         action="append",
-        choices=[3, 4],
+        choices=[3, 4, 5, 7],
         required=True,
         help="figure number (repeatable)",
     )
@@ -280,6 +435,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except FlexmodelError as exc:
         print(f"flexmodel {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into a reader that stopped (e.g. head)
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -215,3 +215,24 @@ def fig7(params: Flebot2Params | None = None, law: str = "structured") -> Figure
         fontsize=10,
     )
     return fig
+
+
+def step_figure(resp, ident=None) -> Figure:  # type: ignore[no-untyped-def]
+    """theta1 and the deflections of one simulated step (a StepResponse)."""
+    fig = Figure(figsize=(7, 5.5), layout="constrained")
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    ax1.plot(resp.t, np.degrees(resp.theta1), color="k")
+    ax1.set_ylabel(r"$\theta_1$ [deg]")
+    e = resp.deflections * 1e3
+    for i, c in enumerate(resp.coordinates[1:]):
+        ax2.plot(resp.t, e[:, i], label=c)
+    ax2.set_ylabel("deflection [mm]")
+    ax2.set_xlabel("time [s]")
+    ax2.legend(fontsize=8)
+    zs = ", ".join(f"mode {m.mode}: zeta = {m.zeta:.4f}" for m in resp.loop.modes)
+    ax1.set_title(
+        f"step of {math.degrees(resp.step_rad):g} deg at theta2 = {math.degrees(resp.loop.theta2):g} deg, "
+        f"theta3 = {math.degrees(resp.loop.theta3):g} deg ({resp.loop.law})\n{zs}",
+        fontsize=9,
+    )
+    return fig
