@@ -1,0 +1,48 @@
+"""Singular points against an independent brute-force implementation.
+
+``independent.bruteforce`` was written without reading derive/, generated/
+or flexmodel/: its own stiffness (unit-load flexibility), M from
+sympy.physics.mechanics, ``control.ctrb`` + numpy SVD on a fine scan, refined
+by bounded scalar minimisation, labelled by clamped = free frequency.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import random_params
+from independent import bruteforce
+
+import flexmodel
+from flexmodel.singular import singular_points, wrap
+
+pytest.importorskip("control")
+
+
+def _compare(theta2, par):
+    ours = [(p.mode, p.theta3) for p in singular_points("horizontal", theta2, par)]
+    ref = bruteforce.singular_points(theta2, par.to_dict())
+    assert [m for m, _ in ours] == [m for m, _ in ref], (theta2, ours, ref)
+    for (_, a), (_, b) in zip(ours, ref):
+        assert abs(wrap(a - b)) < 1e-8, (theta2, a, b)
+    return len(ours)
+
+
+def test_sweep_of_theta2_with_table_1():
+    special = [0.0, np.pi, -np.pi / 2, np.pi / 2]
+    sweep = list(np.linspace(-np.pi, np.pi, 19, endpoint=False)) + special
+    total = sum(_compare(float(t2), flexmodel.Flebot2Params()) for t2 in sweep)
+    assert total > 40
+
+
+def test_random_theta2_and_parameters(rng):
+    for _ in range(8):
+        par = random_params(rng)
+        _compare(float(rng.uniform(-np.pi, np.pi)), par)
+
+
+def test_paper_points_with_changed_parameters():
+    for values in ({"GJ2": 20.0}, {"m3": 0.6, "EI3": 10.0}, {"l3": 0.3}):
+        par = flexmodel.Flebot2Params().with_values(values)
+        for t2 in (-10.0, 13.0, 47.0):
+            _compare(np.radians(t2), par)
