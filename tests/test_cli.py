@@ -161,3 +161,73 @@ def test_figures_written(tmp_path, capsys):
     for ext in ("png", "svg"):
         path = tmp_path / "figs" / f"fig4.{ext}"
         assert path.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("law", ["lqr", "structured"])
+def test_poles_json_recomputes_from_the_reported_gain(capsys, law):
+    from flexmodel.control import design_plant
+
+    code, out, _ = run(capsys, "poles", "--theta2", "30", "--theta3", "-60", "--law", law, "--json")
+    assert code == 0
+    d = json.loads(out)
+    assert d["stabilizable"] is True and d["law"] == law
+    assert d["state_order"] == ["theta1", "w2", "w3", "dtheta1", "dw2", "dw3", "u1"]
+    A, B = design_plant("horizontal", np.radians(30), np.radians(-60))
+    K = np.array(d["K"])
+    poles = np.array([complex(a, b) for a, b in d["poles"]])
+    ref = np.linalg.eigvals(A - B @ K)
+    np.testing.assert_allclose(np.sort_complex(poles), np.sort_complex(ref), rtol=1e-9)
+    assert all(p.real < 0 for p in poles)
+    assert [m["mode"] for m in d["modes"]] == [1, 2]
+    assert np.array(d["Q"]).shape == (7, 7) and np.array(d["R"]).shape == (1, 1)
+    if law == "structured":
+        assert K[0, -1] == 0 and {"Fpt", "Fit", "Fpe", "Fie"} <= set(d)
+
+
+def test_poles_on_a_line_reports_the_uncontrollable_pair(capsys):
+    from flexmodel.singular import singular_points
+
+    pt = [p for p in singular_points("horizontal", np.radians(-10)) if p.mode == 1][0]
+    code, out, _ = run(
+        capsys, "poles", "--theta2", "-10", "--theta3", repr(float(np.degrees(pt.theta3))), "--json"
+    )
+    d = json.loads(out)
+    assert code == 0 and d["stabilizable"] is False
+    assert d["K"] is None and d["poles"] is None and d["cost"] is None
+    m1 = d["modes"][0]
+    assert abs(m1["real"]) <= 1e-5 * m1["imag"] and m1["imag"] == pytest.approx(pt.omega, rel=1e-6)
+    assert d["modes"][1]["real"] is None
+
+
+def test_step_json_and_plot(capsys, tmp_path):
+    plot = tmp_path / "a.png"
+    code, out, _ = run(capsys, "step", "--point", "A", "--json", "--plot", str(plot))
+    assert code == 0 and plot.stat().st_size > 10_000
+    d = json.loads(out)
+    assert d["theta2_deg"] == -10 and d["theta3_deg"] == 41 and d["law"] == "structured"
+    assert d["theta1_deg"][-1] == pytest.approx(10, abs=0.2)
+    assert d["identified"][0]["zeta"] < 0.02 < d["modes"][1]["zeta"]
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["step", "--point", "A", "--theta2", "3"], "not both"),
+        (["step", "--theta2", "3"], "--point A|B or both"),
+        (["poles", "--theta2", "inf", "--theta3", "1"], "--theta2 must be finite"),
+        (["step", "--point", "B", "--set", "Lambda1=-1"], "Lambda1 must be > 0"),
+    ],
+)
+def test_bad_input_of_control_commands(capsys, argv, message):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and message in err and err.count("\n") == 1
+
+
+def test_step_on_a_line_is_a_clear_error(capsys):
+    from flexmodel.singular import singular_points
+
+    pt = [p for p in singular_points("horizontal", np.radians(13)) if p.mode == 2][-1]
+    code, _, err = run(
+        capsys, "step", "--theta2", "13", "--theta3", repr(float(np.degrees(pt.theta3)))
+    )
+    assert code == 2 and "stabilis" in err and err.count("\n") == 1
