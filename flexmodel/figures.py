@@ -236,3 +236,69 @@ def step_figure(resp, ident=None) -> Figure:  # type: ignore[no-untyped-def]
         fontsize=9,
     )
     return fig
+
+
+def fig6(
+    params: Flebot2Params | None = None,
+    pose_deg: tuple[float, float] = (35.0, -70.0),
+    theta2_limits_deg: tuple[float, float] = (-180.0, 180.0),
+    theta3_limits_deg: tuple[float, float] = (-180.0, 180.0),
+) -> Figure:
+    """Fig. 6: Cartesian singular lines and controllable subspaces, both elbow branches.
+
+    Solid: the workspace boundary (image of the boundary of the joint-limit
+    rectangle on each branch; with the default full circles, the circles
+    r = l2 + l3 and r = |l2 - l3|) and a sketch of the robot in ``pose_deg``
+    (mirrored to the positive branch in the right panel).  Dashed: lines of
+    mode 1; dash-dot: mode 2.  Numbers: the subspace IDs.
+    """
+    from .workspace import BRANCHES, cartesian_lines, subspace_map, tip_position
+
+    par = Flebot2Params() if params is None else params
+    lines = singular_lines("horizontal", par)
+    fig = Figure(figsize=(11, 5.6), layout="constrained")
+    axes = fig.subplots(1, 2)
+    lo2, hi2 = np.radians(theta2_limits_deg)
+    lo3, hi3 = np.radians(theta3_limits_deg)
+    for ax, branch in zip(axes, BRANCHES):
+        sign = -1 if branch == "theta3_negative" else 1
+        b_lo, b_hi = (
+            (max(lo3, -np.pi), min(hi3, 0.0)) if sign < 0 else (max(lo3, 0.0), min(hi3, np.pi))
+        )
+        t2 = np.linspace(lo2, hi2, 721)
+        t3 = np.linspace(b_lo, b_hi, 361)
+        edges = [(t2, np.full_like(t2, b_lo)), (t2, np.full_like(t2, b_hi))]
+        if hi2 - lo2 < 2 * np.pi - 1e-12:  # theta2 limited: its limits are edges too
+            edges += [(np.full_like(t3, lo2), t3), (np.full_like(t3, hi2), t3)]
+        for a, b in edges:
+            x, y = tip_position(a, b, par)
+            ax.plot(x, y, "k-", lw=1.0)
+        labelled = set()
+        for mode, x, y in cartesian_lines(lines, par, branch):
+            lab = None if mode in labelled else f"mode {mode} uncontrollable"
+            labelled.add(mode)
+            ax.plot(x, y, LINESTYLES[mode], color=COLORS[mode], lw=1.4, label=lab)
+        smap = subspace_map(par, branch)
+        for region in range(1, smap.count + 1):
+            rt2, rt3 = smap.representative(region)
+            x, y = tip_position(rt2, rt3, par)
+            ax.text(float(x), float(y), str(region), ha="center", va="center", fontsize=11, weight="bold",
+                    bbox={"boxstyle": "circle", "fc": "w", "ec": "0.5"})  # fmt: skip
+        p2, p3 = math.radians(pose_deg[0]), sign * abs(math.radians(pose_deg[1]))
+        ex, ey = par.l2 * math.sin(p2), par.l2 * math.cos(p2)
+        tx, ty = tip_position(p2, p3, par)
+        ax.plot([0, ex, float(tx)], [0, ey, float(ty)], "-o", color="0.25", lw=2.5, ms=5)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m] (radial, in the plane of theta1)")
+        ax.set_ylabel("y [m] (up)")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="lower left", fontsize=8)
+        ax.set_title(
+            f"({'ab'[BRANCHES.index(branch)]}) theta3 {'< 0' if sign < 0 else '> 0'}: "
+            f"{smap.count} controllable subspaces",
+            fontsize=10,
+        )
+    fig.suptitle(
+        f"Fig. 6  Controllable subspaces in the workspace ({_param_note(params)})", fontsize=10
+    )
+    return fig

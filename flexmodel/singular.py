@@ -472,14 +472,28 @@ def singular_lines(
     each seed not already on a traced line of the same mode is continued by
     pseudo-arclength until the curve closes.  Consecutive points are at most
     ``1.2 step_deg`` degrees apart in (theta2, theta3) (0.24 deg by default).
+    Results are cached per argument set (the Line objects are shared: do not
+    modify them).
 
     Returns an empty list for a multi-input subsystem.
     """
+    par = Flebot2Params() if params is None else params
+    return list(_singular_lines(name, par, step_deg, n_cuts, n_scan, max_points))
+
+
+@cache
+def _singular_lines(
+    name: str,
+    params: Flebot2Params,
+    step_deg: float,
+    n_cuts: int,
+    n_scan: int,
+    max_points: int,
+) -> tuple[Line, ...]:
     sub = subsystem(name)
     if sub.n_joints != 1:
-        return []
-    par = Flebot2Params() if params is None else params
-    p = par.vector()
+        return ()
+    p = params.vector()
     sys = _system(name)
     step = math.radians(step_deg)
     seeds: list[tuple[int, np.ndarray]] = []
@@ -495,7 +509,7 @@ def singular_lines(
         arr, closed = trace_curve(sys, x0, p, step, max_points)
         lines.append(Line(mode, arr[:, 0], arr[:, 1], closed))
     lines.sort(key=lambda ln: (ln.mode, float(wrap(ln.theta2[0]))))
-    return lines
+    return tuple(lines)
 
 
 def _near_polyline(pt: np.ndarray, line: Line, tol: float) -> bool:
