@@ -12,6 +12,7 @@ import json
 import math
 import os
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
@@ -138,19 +139,11 @@ def _cmd_singular(args: argparse.Namespace) -> int:
     return 0
 
 
-def _line_pieces(lines: list[singular.Line]) -> list[dict[str, Any]]:
-    out = []
-    for ln in lines:
-        for a, b in ln.pieces():
-            out.append({"mode": ln.mode, "theta2_deg": np.degrees(a), "theta3_deg": np.degrees(b)})
-    return out
-
-
 def _cmd_lines(args: argparse.Namespace) -> int:
     params = _params(args)
     lines = singular.singular_lines(args.subsystem, params)
     if args.json:
-        print(json.dumps(_jsonable({"lines": _line_pieces(lines)})))
+        print(json.dumps(_jsonable({"lines": singular.lines_json(lines)})))
         return 0
     if not lines:
         ratio, _, t3 = singular.vertical_min_ratio(params)
@@ -294,6 +287,35 @@ def _cmd_step(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_out(path: str) -> Path:
+    """Check that ``path`` can be a new or existing output folder, creating nothing."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ConfigurationError(f"--out {path!r} exists and is not a folder")
+    probe = out.absolute()
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise ConfigurationError(f"--out {path!r} cannot be created: {str(probe)!r} is a file")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise ConfigurationError(f"--out {path!r} is not writable")
+    return out
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    params = _params(args)
+    out = _check_out(args.out)
+    from .reproduce import OUTPUT_FILES, reproduce
+
+    t0 = time.perf_counter()
+    reproduce(out, params, progress=not args.quiet)
+    print(f"wrote {len(OUTPUT_FILES)} files to {out.resolve()} in {time.perf_counter() - t0:.1f} s")
+    print(
+        f"  report: {out / 'report.md'}; summary: {out / 'summary.json'}; figures: fig3-fig7 .png/.svg"
+    )
+    return 0
+
+
 def _writable_dir(path: str) -> Path:
     """The output folder, checked before any work is done (created if absent)."""
     out = Path(path)
@@ -382,6 +404,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--subsystem", choices=SUBSYSTEM_NAMES, default="horizontal")
     _add_common(p)
     p.set_defaults(func=_cmd_lines)
+
+    p = sub.add_parser(
+        "reproduce",
+        help="the main job: every figure and number of the paper, with a report",
+        description="Compute everything the paper shows and write fig3-fig7 (.png, .svg), "
+        "summary.json and report.md into --out.",
+    )
+    p.add_argument(
+        "--out",
+        default="reproduce-out",
+        metavar="DIR",
+        help="output folder (default: reproduce-out)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress display on stderr")
+    p.add_argument(
+        "--set", action="append", metavar="NAME=VALUE", help="override a parameter (SI units)"
+    )
+    p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser(
         "poles",

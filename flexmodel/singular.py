@@ -53,6 +53,7 @@ __all__ = [
     "trace_curve",
     "vertical_min_ratio",
     "distance_to_lines",
+    "lines_json",
 ]
 
 #: A verified singular point has sigma_min/sigma_max of Gc below this.
@@ -556,3 +557,12 @@ def distance_to_lines(
         d = np.hypot(a0 + t * da, b0 + t * db)
         best = min(best, float(d.min()))
     return best
+
+
+def lines_json(lines: list[Line]) -> list[dict[str, object]]:
+    """Polylines for JSON: one entry per seam-split piece, angles in degrees."""
+    out: list[dict[str, object]] = []
+    for ln in lines:
+        for a, b in ln.pieces():
+            out.append({"mode": ln.mode, "theta2_deg": np.degrees(a), "theta3_deg": np.degrees(b)})
+    return out

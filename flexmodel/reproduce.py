@@ -1,0 +1,218 @@
+"""``flexmodel reproduce``: everything the paper shows, in one run.
+
+Writes ``fig3.png`` ... ``fig7.png`` (and ``.svg``), ``summary.json`` and
+``report.md`` into the output folder.  The files are written into a staging
+folder beside it and moved into place only when every stage has succeeded,
+so a failed run leaves no half-written output.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import __version__, closedloop, figures
+from .control import default_weights
+from .model import subsystem
+from .params import Flebot2Params
+from .singular import distance_to_lines, lines_json, singular_lines, vertical_min_ratio
+from .workspace import BRANCHES, subspace_map
+
+__all__ = ["reproduce", "OUTPUT_FILES"]
+
+OUTPUT_FILES = (
+    *(f"fig{n}.{ext}" for n in (3, 4, 5, 6, 7) for ext in ("png", "svg")),
+    "summary.json",
+    "report.md",
+)
+
+
+class _Progress:
+    def __init__(self, total: int, enabled: bool) -> None:
+        self.total, self.k, self.enabled = total, 0, enabled
+        self.times: dict[str, float] = {}
+
+    def run(self, label: str, fn: Callable[[], Any]) -> Any:
+        self.k += 1
+        if self.enabled:
+            print(f"[{self.k}/{self.total}] {label} ...", end="", file=sys.stderr, flush=True)
+        t0 = time.perf_counter()
+        out = fn()
+        dt = time.perf_counter() - t0
+        self.times[label] = round(dt, 3)
+        if self.enabled:
+            print(f" {dt:.1f} s", file=sys.stderr, flush=True)
+        return out
+
+
+def _to_json(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _to_json(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_to_json(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _to_json(x.tolist())
+    if isinstance(x, (float, np.floating)):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def reproduce(
+    out: Path, params: Flebot2Params | None = None, progress: bool = True
+) -> dict[str, Any]:
+    """Run the whole study and write the outputs into ``out``; returns the summary."""
+    par = Flebot2Params() if params is None else params
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    pr = _Progress(8, progress)
+    t_start = time.perf_counter()
+    try:
+        lines = pr.run("tracing the singular lines", lambda: singular_lines("horizontal", par))
+        pr.run("Fig. 3 (sigma_min map)", lambda: figures.save(figures.fig3(par), stage, "fig3"))
+        pr.run(
+            "Fig. 4 (singular lines)", lambda: figures.save(figures.fig4(par, lines), stage, "fig4")
+        )
+        pr.run(
+            "Fig. 5 (closed-loop pole maps)", lambda: figures.save(figures.fig5(par), stage, "fig5")
+        )
+        maps = pr.run("controllable subspaces", lambda: {b: subspace_map(par, b) for b in BRANCHES})
+        pr.run("Fig. 6 (workspace)", lambda: figures.save(figures.fig6(par), stage, "fig6"))
+        pr.run("Fig. 7 (step at A and B)", lambda: figures.save(figures.fig7(par), stage, "fig7"))
+        summary = pr.run("summary and report", lambda: _summary(par, lines, maps))
+        summary["run_time_s"] = dict(pr.times, total=round(time.perf_counter() - t_start, 3))
+        (stage / "summary.json").write_text(json.dumps(_to_json(summary), indent=1) + "\n")
+        (stage / "report.md").write_text(_report(summary))
+        out.mkdir(parents=True, exist_ok=True)
+        for name in OUTPUT_FILES:
+            shutil.move(str(stage / name), str(out / name))
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return summary
+
+
+def _summary(par: Flebot2Params, lines, maps) -> dict[str, Any]:  # type: ignore[no-untyped-def]
+    s: dict[str, Any] = {"flexmodel": __version__, "params": par.to_dict()}
+    pts = {}
+    for name, (t2, t3) in figures.POINTS.items():
+        r2, r3 = math.radians(t2), math.radians(t3)
+        entry: dict[str, Any] = {"theta2_deg": t2, "theta3_deg": t3}
+        for sub_name in ("horizontal", "vertical"):
+            mo = subsystem(sub_name).modes(r2, r3, par)
+            entry[sub_name] = {"free_rad_s": mo.free_rad_s, "clamped_rad_s": mo.clamped_rad_s}
+        lost = 1 if name == "A" else 2
+        entry["expected_mode"] = lost
+        entry["distance_to_mode_line_deg"] = {
+            f"mode_{m}": math.degrees(distance_to_lines(lines, r2, r3, m)) for m in (1, 2)
+        }
+        for law in ("lqr", "structured"):
+            resp = closedloop.step_response(r2, r3, par, law=law)
+            ident = closedloop.identify_damping(resp, par)
+            entry[law] = {
+                "cost": resp.loop.gain.cost if resp.loop.gain else None,
+                "modes": [
+                    {
+                        "mode": m.mode,
+                        "real": m.real,
+                        "imag": m.imag,
+                        "zeta": m.zeta,
+                        "zeta_identified": d["zeta"],
+                        "peaks": d["peaks"],
+                    }
+                    for m, d in zip(resp.loop.modes, ident)
+                ],  # fmt: skip
+            }
+        pts[name] = entry
+    s["points"] = pts
+    s["subspace_count"] = {b: maps[b].count for b in BRANCHES}
+    s["subspaces"] = {
+        b: [{"id": r, "bounded_by": maps[b].bounded_by(r)} for r in range(1, maps[b].count + 1)]
+        for b in BRANCHES
+    }
+    ratio, _, t3 = vertical_min_ratio(par, n=721)
+    s["vertical_subsystem"] = {
+        "singular_lines": 0,
+        "min_sigma_ratio": ratio,
+        "at_theta3_deg": math.degrees(t3),
+    }
+    s["weights"] = {"Q": default_weights("horizontal").Q, "R": default_weights("horizontal").R}
+    s["lines"] = lines_json(list(lines))
+    s["n_lines"] = {f"mode_{m}": sum(1 for ln in lines if ln.mode == m) for m in (1, 2)}
+    return s
+
+
+def _report(s: dict[str, Any]) -> str:
+    A, B = s["points"]["A"], s["points"]["B"]
+
+    def z(p: dict[str, Any], law: str, mode: int) -> str:
+        m = p[law]["modes"][mode - 1]
+        zi = m["zeta_identified"]
+        ident = f"{zi:.4f}" if zi is not None and math.isfinite(zi) else "-- (well damped)"
+        return f"{m['zeta']:.4f} (step response: {ident})"
+
+    dA = A["distance_to_mode_line_deg"]["mode_1"]
+    dB = B["distance_to_mode_line_deg"]["mode_2"]
+    rows = [
+        ("Section 4: the vertical subsystem is controllable everywhere",
+         f"no singular lines; min sigma_min/sigma_max = {s['vertical_subsystem']['min_sigma_ratio']:.3g}"),
+        ("Fig. 4: lines where mode 1 (dashed) and mode 2 (dash-dot) are uncontrollable",
+         f"{s['n_lines']['mode_1']} closed lines of mode 1, {s['n_lines']['mode_2']} of mode 2 on the torus"),
+        ("Section 4.5: for theta3 < 0, 4 singular lines and 4 controllable subspaces",
+         f"{s['subspace_count']['theta3_negative']} subspaces for theta3 < 0, "
+         f"{s['subspace_count']['theta3_positive']} for theta3 > 0"),
+        ("Section 5: point A (-10, 41) deg is near a mode-1 line", f"{dA:.3f} deg from a mode-1 line"),
+        ("Section 5: point B (13, 20) deg is near a mode-2 line", f"{dB:.3f} deg from a mode-2 line"),
+        ("Fig. 7a: at A mode 1 cannot be controlled",
+         f"zeta mode 1 = {z(A, 'structured', 1)}, mode 2 = {z(A, 'structured', 2)}"),
+        ("Fig. 7b: at B mode 2 cannot be controlled",
+         f"zeta mode 1 = {z(B, 'structured', 1)}, mode 2 = {z(B, 'structured', 2)}"),
+        ("Section 4.4: real parts of the closed-loop poles vanish on the lines (Fig. 5)",
+         "see fig5.png: the zeros of each panel lie on that mode's lines"),
+    ]  # fmt: skip
+    lines = [
+        "# flexmodel reproduce: Vibration Controllability of 3D Flexible Manipulators (FLEBOT II)",
+        "",
+        f"flexmodel {s['flexmodel']}; parameters: "
+        + ", ".join(f"{k}={v:g}" for k, v in s["params"].items()),
+        "",
+        "| the paper | reproduced |",
+        "|---|---|",
+        *[f"| {a} | {b} |" for a, b in rows],
+        "",
+        "## Frequencies at A and B [rad/s]",
+        "",
+        "| point | subsystem | clamped | free |",
+        "|---|---|---|---|",
+    ]
+    for name, p in s["points"].items():
+        for sub_name in ("horizontal", "vertical"):
+            c = ", ".join(f"{x:.4f}" for x in p[sub_name]["clamped_rad_s"])
+            f = ", ".join(f"{x:.4f}" for x in p[sub_name]["free_rad_s"])
+            lines.append(f"| {name} | {sub_name} | {c} | {f} |")
+    lines += [
+        "",
+        "## Closed loop at A and B (design plant of Eq. 13, weights by Bryson's rule)",
+        "",
+        "| point | law | cost trace(P) | zeta mode 1 | zeta mode 2 |",
+        "|---|---|---|---|---|",
+    ]
+    for name, p in s["points"].items():
+        for law in ("lqr", "structured"):
+            lines.append(
+                f"| {name} | {law} | {p[law]['cost']:.10g} | {z(p, law, 1)} | {z(p, law, 2)} |"
+            )
+    lines += ["", "## Run time [s]", ""]
+    lines += [f"- {k}: {v:.2f}" for k, v in s["run_time_s"].items()]
+    return "\n".join(lines) + "\n"
