@@ -287,6 +287,87 @@ def _cmd_step(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_subspace(args: argparse.Namespace) -> int:
+    params = _params(args)
+    t2 = check_angle("--theta2", args.theta2, "deg")
+    t3 = check_angle("--theta3", args.theta3, "deg")
+    from .singular import wrap
+    from .workspace import subspace_map
+
+    w3 = float(wrap(math.radians(t3)))
+    if w3 == 0.0 or abs(w3) == math.pi:
+        raise ConfigurationError(
+            "theta3 = 0 or 180 deg lies on no elbow branch (arm folded or straight)"
+        )
+    branch = "theta3_negative" if w3 < 0 else "theta3_positive"
+    smap = subspace_map(params, branch)
+    sid = smap.subspace_of_joint(math.radians(t2), math.radians(t3))
+    out = {
+        "theta2_deg": t2,
+        "theta3_deg": t3,
+        "subspace": sid,
+        "branch": branch,
+        "count": smap.count,
+        "bounded_by": None if sid is None else smap.bounded_by(sid),
+    }
+    if args.json:
+        print(json.dumps(_jsonable(out)))
+        return 0
+    if sid is None:
+        print(f"({t2:g}, {t3:g}) deg lies on a singular line ({branch})")
+    else:
+        lines = ", ".join(f"mode {b['mode']} line {b['line']}" for b in out["bounded_by"])
+        print(
+            f"({t2:g}, {t3:g}) deg is in subspace {sid} of {smap.count} ({branch}), bounded by {lines}"
+        )
+    return 0
+
+
+def _pair(text: str, what: str) -> tuple[float, float]:
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise ConfigurationError(f"{what} expects T2,T3 in degrees, got {text!r}")
+    try:
+        vals = [float(x) for x in parts]
+    except ValueError:
+        raise ConfigurationError(f"{what} expects T2,T3 in degrees, got {text!r}") from None
+    return (
+        check_angle(f"{what} theta2", vals[0], "deg"),
+        check_angle(f"{what} theta3", vals[1], "deg"),
+    )
+
+
+def _cmd_crossings(args: argparse.Namespace) -> int:
+    params = _params(args)
+    a, b = _pair(args.start, "--from"), _pair(args.end, "--to")
+    from .workspace import crossings
+
+    cr = crossings(tuple(np.radians(a)), tuple(np.radians(b)), params)
+    out = {
+        "from_deg": list(a),
+        "to_deg": list(b),
+        "crossings": [
+            {
+                "theta2_deg": math.degrees(c.theta2),
+                "theta3_deg": math.degrees(c.theta3),
+                "mode": c.mode,
+                "s": c.s,
+            }
+            for c in cr
+        ],
+    }
+    if args.json:
+        print(json.dumps(_jsonable(out)))
+        return 0
+    if not cr:
+        print("the segment crosses no singular line")
+    for c in out["crossings"]:
+        print(
+            f"s = {c['s']:.9f}: mode {c['mode']} line at ({c['theta2_deg']:.9f}, {c['theta3_deg']:.9f}) deg"
+        )
+    return 0
+
+
 def _check_out(path: str) -> Path:
     """Check that ``path`` can be a new or existing output folder, creating nothing."""
     out = Path(path)
@@ -404,6 +485,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--subsystem", choices=SUBSYSTEM_NAMES, default="horizontal")
     _add_common(p)
     p.set_defaults(func=_cmd_lines)
+
+    p = sub.add_parser(
+        "subspace",
+        help="the controllable subspace of a configuration (Section 4.5)",
+        description="ID of the region of the elbow branch, separated by the singular lines, "
+        "that contains the configuration (null on a line).",
+    )
+    p.add_argument("--theta2", type=float, required=True, metavar="DEG")
+    p.add_argument("--theta3", type=float, required=True, metavar="DEG")
+    _add_common(p)
+    p.set_defaults(func=_cmd_subspace)
+
+    p = sub.add_parser(
+        "crossings",
+        help="singular-line crossings of a straight joint-space segment",
+        description="Every crossing of the segment from --from to --to (linear in the given "
+        "angles, no wrap-around), in order along it.",
+    )
+    p.add_argument(
+        "--from",
+        dest="start",
+        required=True,
+        metavar="T2,T3",
+        help="start [deg], e.g. --from=-10,41",
+    )
+    p.add_argument("--to", dest="end", required=True, metavar="T2,T3", help="end [deg]")
+    _add_common(p)
+    p.set_defaults(func=_cmd_crossings)
 
     p = sub.add_parser(
         "reproduce",

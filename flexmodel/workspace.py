@@ -27,9 +27,12 @@ found in joint space.
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
 from dataclasses import dataclass
 from functools import cache
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -255,6 +258,12 @@ class SubspaceMap:
         sign = -1.0 if branch == "theta3_negative" else 1.0
         self.theta2 = -math.pi + 2 * math.pi * np.arange(n2) / n2
         self.theta3 = sign * np.linspace(margin, math.pi - margin, n3)
+        key = _cache_key(self.params, branch, n2, n3, margin)
+        if not self._load(key):
+            self._build(n2, n3)
+            self._save(key)
+
+    def _build(self, n2: int, n3: int) -> None:
         self.lines = singular_lines("horizontal", self.params)
         parent = list(range(n2 * n3))
 
@@ -291,11 +300,39 @@ class SubspaceMap:
                 roots[r] = len(roots) + 1
         self._label = np.array([roots[find(k)] for k in range(n2 * n3)]).reshape(n2, n3)
         self.count = len(roots)
-        self._n2, self._n3 = n2, n3
+        bounds: set[tuple[int, int, int]] = set()
+        for pa, pb, crs in self._walls:
+            for region in {self._node_label(pa), self._node_label(pb)}:
+                for c in crs:
+                    bounds.add((region, c.mode, self._line_index(c)))
+        self._bounds = np.array(sorted(bounds), dtype=int).reshape(-1, 3)
+
+    def _save(self, key: str) -> None:
+        path = _cache_dir() / f"subspaces-{key}.npz"
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+            np.savez(tmp, label=self._label, bounds=self._bounds)
+            os.replace(tmp, path)
+        except OSError:
+            pass  # a cache only
+
+    def _load(self, key: str) -> bool:
+        path = _cache_dir() / f"subspaces-{key}.npz"
+        try:
+            with np.load(path) as data:
+                label, bounds = data["label"], data["bounds"]
+        except (OSError, KeyError, ValueError):
+            return False
+        if label.shape != (len(self.theta2), len(self.theta3)):
+            return False
+        self._label, self._bounds = label, bounds
+        self.count = int(label.max())
+        return True
 
     def _join_along(self, find, parent, pts, nodes) -> None:  # type: ignore[no-untyped-def]
         """Join consecutive nodes of a straight grid line unless a line separates them."""
-        cr = crossings(pts[0], pts[-1], self.params, step=math.radians(0.1))
+        cr = crossings(pts[0], pts[-1], self.params, step=math.radians(0.25))
         nseg = len(pts) - 1
         cut: dict[int, list[Crossing]] = {}
         for c in cr:
@@ -365,16 +402,9 @@ class SubspaceMap:
         return self.subspace_of_joint(t2, t3)
 
     def bounded_by(self, region: int) -> list[dict[str, int]]:
-        """The lines (mode, index in ``self.lines``) that bound a region."""
-        out = set()
-        for pa, pb, crs in self._walls:
-            la = self._node_label(pa)
-            lb = self._node_label(pb)
-            if region not in (la, lb):
-                continue
-            for c in crs:
-                out.add((c.mode, self._line_index(c)))
-        return [{"mode": m, "line": k} for m, k in sorted(out)]
+        """The lines that bound a region: mode and index in ``singular_lines(...)``."""
+        rows = self._bounds[self._bounds[:, 0] == region]
+        return [{"mode": int(m), "line": int(k)} for _, m, k in rows]
 
     def _node_label(self, pt: tuple[float, float]) -> int:
         i = int(np.argmin(np.abs(wrap(self.theta2 - pt[0]))))
@@ -390,6 +420,23 @@ class SubspaceMap:
             if d < best:
                 best, arg = d, k
         return arg
+
+
+def _cache_dir() -> Path:
+    """Folder of the on-disk cache: $FLEXMODEL_CACHE or ~/.cache/flexmodel."""
+    env = os.environ.get("FLEXMODEL_CACHE")
+    return Path(env) if env else Path.home() / ".cache" / "flexmodel"
+
+
+def _cache_key(params: Flebot2Params, branch: str, n2: int, n3: int, margin: float) -> str:
+    from . import __version__
+
+    text = repr((__version__, _CACHE_FORMAT, branch, n2, n3, margin, params.vector().tolist()))
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+#: Bump when the labelling changes, so that old cache files are not used.
+_CACHE_FORMAT = 1
 
 
 @cache

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import os
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +13,8 @@ import pytest
 import flexmodel
 
 ROOT = Path(__file__).resolve().parent.parent
+# the on-disk cache of flexmodel (subspace maps): fresh for every test session
+os.environ["FLEXMODEL_CACHE"] = tempfile.mkdtemp(prefix="flexmodel-cache-")
 # the independent reference models live in tests/independent/
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 

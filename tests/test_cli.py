@@ -231,3 +231,73 @@ def test_step_on_a_line_is_a_clear_error(capsys):
         capsys, "step", "--theta2", "13", "--theta3", repr(float(np.degrees(pt.theta3)))
     )
     assert code == 2 and "stabilis" in err and err.count("\n") == 1
+
+
+def test_subspace_json(capsys):
+    code, out, _ = run(capsys, "subspace", "--theta2", "-10", "--theta3", "-41", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["branch"] == "theta3_negative" and d["count"] == 4
+    assert isinstance(d["subspace"], int) and len(d["bounded_by"]) >= 2
+    code, out, _ = run(capsys, "subspace", "--theta2", "-10", "--theta3", "41", "--json")
+    assert json.loads(out)["branch"] == "theta3_positive"
+
+
+def test_crossings_json_with_negative_angles(capsys):
+    code, out, _ = run(capsys, "crossings", "--from=-10,41", "--to=13,20", "--json")
+    d = json.loads(out)
+    assert code == 0 and [c["mode"] for c in d["crossings"]] == [1]
+    c = d["crossings"][0]
+    assert -10 < c["theta2_deg"] < 13 and 20 < c["theta3_deg"] < 41
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["crossings", "--from=1,2,3", "--to=1,2"], "expects T2,T3"),
+        (["crossings", "--from=a,2", "--to=1,2"], "expects T2,T3"),
+        (["crossings", "--from=nan,2", "--to=1,2"], "must be finite"),
+        (["subspace", "--theta2", "1", "--theta3", "0"], "no elbow branch"),
+        (["reproduce", "--set", "m9=1"], "unknown parameter 'm9'"),
+    ],
+)
+def test_bad_input_of_workspace_commands(capsys, argv, message):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and message in err and err.count("\n") == 1
+
+
+def test_reproduce_fails_fast_and_writes_nothing(tmp_path):
+    import time
+
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    for argv in (
+        ["--out", str(afile)],
+        ["--out", str(afile / "sub")],
+        ["--out", str(tmp_path / "o"), "--set", "EI2=0"],
+    ):
+        t0 = time.perf_counter()
+        r = subprocess.run(
+            [sys.executable, "-m", "flexmodel", "reproduce", *argv], capture_output=True, text=True
+        )
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+        assert (
+            time.perf_counter() - t0 < 10
+        )  # interpreter start + imports; the check itself is instant
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+@pytest.mark.slow
+def test_reproduce_writes_everything(tmp_path, capsys):
+    from flexmodel.reproduce import OUTPUT_FILES
+
+    out = tmp_path / "rep"
+    code, stdout, err = run(capsys, "reproduce", "--out", str(out))
+    assert code == 0 and str(out.resolve()) in stdout and "[8/8]" in err
+    assert sorted(p.name for p in out.iterdir()) == sorted(OUTPUT_FILES)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["subspace_count"] == {"theta3_negative": 4, "theta3_positive": 4}
+    assert s["points"]["A"]["distance_to_mode_line_deg"]["mode_1"] < 1
+    assert s["points"]["B"]["distance_to_mode_line_deg"]["mode_2"] < 3
+    assert set(s["run_time_s"]) >= {"total", "tracing the singular lines"}
+    assert "| the paper | reproduced |" in (out / "report.md").read_text()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging left
