@@ -54,6 +54,7 @@ __all__ = [
     "vertical_min_ratio",
     "distance_to_lines",
     "lines_json",
+    "root_sensitivity",
 ]
 
 #: A verified singular point has sigma_min/sigma_max of Gc below this.
@@ -566,3 +567,27 @@ def lines_json(lines: list[Line]) -> list[dict[str, object]]:
         for a, b in ln.pieces():
             out.append({"mode": ln.mode, "theta2_deg": np.degrees(a), "theta3_deg": np.degrees(b)})
     return out
+
+
+def root_sensitivity(
+    name: str, mode: int, theta2: float, theta3: float, params: Flebot2Params | None = None
+) -> dict[str, float]:
+    """d theta3* / d p of a singular point at fixed theta2 [rad per unit of p].
+
+    Implicit function theorem on the labelled system ``F(y; theta2, p) = 0``,
+    ``y = (theta3, lambda, phi)``: ``dy/dp = -F_y^-1 F_p``, with both
+    Jacobians from CasADi.  Returns one entry per parameter name (SI units).
+    """
+    sys = _system(name)
+    par = Flebot2Params() if params is None else params
+    pt = verify_point(name, mode, theta2, theta3, par)
+    sub = subsystem(name)
+    phi = sub.modes(pt.theta2, pt.theta3, par).clamped_shapes[:, mode - 1]
+    x = np.concatenate([[pt.theta2, pt.theta3, pt.omega**2], phi])
+    xs = ca.SX.sym("x", sys.n)
+    ps = ca.SX.sym("p", len(PARAM_NAMES))
+    F = sys.F(xs, ps)
+    Jy = ca.Function("Jy", [xs, ps], [ca.jacobian(F, xs[1:])])
+    Jp = ca.Function("Jp", [xs, ps], [ca.jacobian(F, ps)])
+    dy = -np.linalg.solve(np.array(Jy(x, par.vector())), np.array(Jp(x, par.vector())))
+    return {n: float(dy[0, k]) for k, n in enumerate(PARAM_NAMES)}

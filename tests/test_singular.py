@@ -172,3 +172,20 @@ def test_tracer_closes_a_curve_that_winds_around_the_torus():
     line = sg.Line(1, arr[:, 0], arr[:, 1], closed)
     pieces = line.pieces()
     assert len(pieces) >= 3  # split at the theta2 seam twice and at the theta3 seam
+
+
+def test_root_sensitivity_matches_finite_differences():
+    par = flexmodel.Flebot2Params()
+    t2 = -10 * DEG
+    pt = [p for p in sg.singular_points("horizontal", t2) if p.mode == 1][0]
+    sens = sg.root_sensitivity("horizontal", 1, t2, pt.theta3)
+    assert sens["GJ3"] == 0 and sens["R1"] == 0  # no effect on the linear model
+    for name in ("GJ2", "m3", "EI2", "l3", "Ia1"):
+        h = 1e-6 * getattr(par, name)
+        roots = []
+        for sgn in (1, -1):
+            q = par.with_values({name: getattr(par, name) + sgn * h})
+            cand = [p.theta3 for p in sg.singular_points("horizontal", t2, q) if p.mode == 1]
+            roots.append(min(cand, key=lambda x: abs(x - pt.theta3)))
+        fd = (roots[0] - roots[1]) / (2 * h)
+        assert sens[name] == pytest.approx(fd, rel=1e-5, abs=1e-9)
