@@ -12,6 +12,7 @@ import json
 import math
 import os
 import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -378,8 +379,12 @@ def _check_out(path: str) -> Path:
         probe = probe.parent
     if not probe.is_dir():
         raise ConfigurationError(f"--out {path!r} cannot be created: {str(probe)!r} is a file")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise ConfigurationError(f"--out {path!r} is not writable")
+    try:  # a real probe: permissions, read-only file systems, quotas
+        fd, tmp = tempfile.mkstemp(prefix=".flexmodel-probe-", dir=probe)
+        os.close(fd)
+        os.remove(tmp)
+    except OSError as exc:
+        raise ConfigurationError(f"--out {path!r} is not writable: {exc.strerror}") from None
     return out
 
 

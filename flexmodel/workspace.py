@@ -48,6 +48,7 @@ __all__ = [
     "cartesian_lines",
     "Crossing",
     "crossings",
+    "path_crossings",
     "SubspaceMap",
     "subspace_map",
     "BRANCHES",
@@ -222,6 +223,46 @@ def crossings(
             found.append(Crossing(si, float(ang[0]), float(ang[1]), i + 1))
     found.sort(key=lambda c: (c.s, c.mode))
     return found
+
+
+def path_crossings(
+    path,  # type: ignore[no-untyped-def]
+    params: Flebot2Params | None = None,
+    space: str = "joint",
+    branch: str = "theta3_negative",
+    max_step: float = 0.002,
+) -> list[Crossing]:
+    """Every singular-line crossing of a polyline, in order along it.
+
+    ``path``: (N, 2) vertices, joint angles [rad] (``space="joint"``, straight
+    segments in joint space) or tip positions [m] (``space="cartesian"``,
+    straight segments in the plane, mapped to joint space on ``branch`` after
+    densifying to at most ``max_step`` metres).  ``Crossing.s`` is the
+    fraction of the path's vertex sequence (segment index + position in it).
+    """
+    pts = np.asarray(path, float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
+        raise ConfigurationError("path must be an (N, 2) array with N >= 2")
+    if space == "cartesian":
+        dense = [pts[0]]
+        for a, b in zip(pts[:-1], pts[1:]):
+            k = max(1, int(math.ceil(np.hypot(*(b - a)) / max_step)))
+            dense += [a + (b - a) * (i / k) for i in range(1, k + 1)]
+        joint = np.array([inverse_kinematics(x, y, branch, params) for x, y in dense])
+        # keep theta2 continuous along the path
+        joint[:, 0] = joint[0, 0] + np.concatenate([[0], np.cumsum(wrap(np.diff(joint[:, 0])))])
+    elif space == "joint":
+        joint = pts
+    else:
+        raise ConfigurationError(f"space must be 'joint' or 'cartesian', got {space!r}")
+    out = []
+    nseg = len(joint) - 1
+    for k in range(nseg):
+        for c in crossings(tuple(joint[k]), tuple(joint[k + 1]), params):
+            if k > 0 and c.s == 0.0:
+                continue  # reported as the end of the previous segment
+            out.append(Crossing((k + c.s) / nseg, c.theta2, c.theta3, c.mode))
+    return out
 
 
 # ---------------------------------------------------------------------------

@@ -159,3 +159,24 @@ def test_cartesian_subspace_matches_joint(smap):
     assert smap.subspace_of(float(x), float(y)) == smap.subspace_of_joint(0.3, -1.2)
     with pytest.raises(flexmodel.ConfigurationError, match="branch"):
         smap.subspace_of_joint(0.3, 1.2)
+
+
+def test_path_crossings_joint_and_cartesian():
+    # a joint polyline: same crossings as its segments
+    path = np.radians([[-20, -60], [20, -60], [60, -60]])
+    got = ws.path_crossings(path)
+    ref = ws.crossings(tuple(path[0]), tuple(path[1])) + ws.crossings(
+        tuple(path[1]), tuple(path[2])
+    )
+    assert [(c.mode, round(c.theta2, 12)) for c in got] == [
+        (c.mode, round(c.theta2, 12)) for c in ref
+    ]
+    # a Cartesian segment: every reported point is on a line and on the segment
+    a, b = np.array(ws.tip_position(-0.3, -1.0)), np.array(ws.tip_position(1.0, -1.0))
+    for c in ws.path_crossings(np.array([a, b]), space="cartesian"):
+        from flexmodel.singular import verify_point
+
+        verify_point("horizontal", c.mode, c.theta2, c.theta3)
+        x, y = ws.tip_position(c.theta2, c.theta3)
+        cross = (b - a)[0] * (y - a[1]) - (b - a)[1] * (x - a[0])
+        assert abs(cross) / np.hypot(*(b - a)) < 1e-4  # within the densified chord of 2 mm
