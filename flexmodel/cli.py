@@ -22,8 +22,8 @@ import numpy as np
 
 from . import closedloop, controllability, singular
 from .errors import ConfigurationError, FlexmodelError
-from .figures import POINTS
 from .model import SUBSYSTEM_NAMES, check_angle, subsystem
+from .paper import POINTS
 from .params import PARAM_NAMES, Flebot2Params, parse_assignments
 
 __all__ = ["main"]

@@ -17,13 +17,12 @@ from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
 from .controllability import sigma_grid
+from .paper import POINTS
 from .params import Flebot2Params
 from .singular import Line, singular_lines
 
 __all__ = ["POINTS", "fig3", "fig4", "save"]
 
-#: The configurations of the experiments of Section 5 [deg].
-POINTS = {"A": (-10.0, 41.0), "B": (13.0, 20.0)}
 LINESTYLES = {1: "--", 2: "-."}
 COLORS = {1: "tab:blue", 2: "tab:red"}
 
