@@ -369,6 +369,14 @@ def _cmd_crossings(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from . import bench
+
+    res = bench.run(repeats=args.repeats, quick=args.quick)
+    print(bench.main_json(res) if args.json else bench.report(res))
+    return 0
+
+
 def _check_out(path: str) -> Path:
     """Check that ``path`` can be a new or existing output folder, creating nothing."""
     out = Path(path)
@@ -518,6 +526,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--to", dest="end", required=True, metavar="T2,T3", help="end [deg]")
     _add_common(p)
     p.set_defaults(func=_cmd_crossings)
+
+    p = sub.add_parser(
+        "bench",
+        help="benchmark the batched maps against the naive per-point loop",
+        description="Rates (configurations per second) and ratios to the naive loop, "
+        "median of --repeats runs; a benchmark, not a test.",
+    )
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--quick", action="store_true", help="coarse grids (a smoke run)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser(
         "reproduce",

@@ -145,6 +145,15 @@ def sigma_function(name: str) -> ca.Function:
     )
 
 
+@cache
+def sigma_values_function(name: str) -> ca.Function:
+    """CasADi Function (theta, p) -> the singular values of Gc only (2m, dense)."""
+    f = sigma_function(name)
+    theta, p = ca.SX.sym("theta", 3), ca.SX.sym("p", len(PARAM_NAMES))
+    sv = ca.densify(f(theta, p)[0])
+    return ca.Function(f"sigma_values_{name}", [theta, p], [sv], ["theta", "p"], ["sigma"])
+
+
 def _pvec(params: Flebot2Params | None) -> np.ndarray:
     return (Flebot2Params() if params is None else params).vector()
 

@@ -1,0 +1,196 @@
+"""``flexmodel bench``: the batched paths against the naive per-point loop.
+
+A benchmark, not a test: it prints rates and ratios; the test suite checks
+correctness only.  Every library figure is the median of ``repeats`` runs on
+the full grid; the naive reference (a Python loop per configuration) runs on
+an evenly strided subset of the *same* grid, whose size is reported, and its
+rate is configurations per second on that subset.  The maximum difference
+between the two results is taken on the subset.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from . import maps
+from .control import default_weights, design_plant
+from .model import subsystem
+from .params import Flebot2Params
+from .singular import _singular_lines
+
+__all__ = ["run"]
+
+
+def _median_time(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def _grid(step_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    t = np.radians(np.arange(step_deg / 2, 180, step_deg))
+    return np.meshgrid(t, t, indexing="xy")
+
+
+def _naive_sigma(name: str, t2: np.ndarray, t3: np.ndarray, p: np.ndarray) -> np.ndarray:
+    import control
+
+    ss = subsystem(name).state_space
+    out = []
+    for a, b in zip(t2, t3):
+        A, B = ss([0.0, a, b], p)
+        G = control.ctrb(np.array(A), np.array(B))
+        out.append(np.linalg.svd(G, compute_uv=False))
+    return np.array(out)
+
+
+def _naive_poles(t2: np.ndarray, t3: np.ndarray, par: Flebot2Params) -> np.ndarray:
+    import scipy.linalg
+
+    from .control import closed_loop_modes
+
+    w = default_weights("horizontal")
+    out = []
+    for a, b in zip(t2, t3):
+        A, B = design_plant("horizontal", a, b, par)
+        P = scipy.linalg.solve_continuous_are(A, B, w.Q, w.R)
+        K = np.linalg.solve(w.R, B.T @ P)
+        _, modes = closed_loop_modes("horizontal", a, b, A - B @ K, par)
+        out.append([m.real for m in modes])
+    return np.array(out)
+
+
+def _subprocess_time(code: str, env: dict[str, str]) -> float:
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code], check=True, env=env, capture_output=True)
+    return time.perf_counter() - t0
+
+
+def run(repeats: int = 5, quick: bool = False) -> dict[str, Any]:
+    """Run every benchmark; returns the results (also what ``--json`` prints)."""
+    par = Flebot2Params()
+    p = par.vector()
+    res: dict[str, Any] = {
+        "cores": os.cpu_count(),
+        "repeats": repeats,
+        "compiled": maps._sigma_batch("horizontal").compiled,
+    }
+    step_sigma = 1.0 if quick else 0.25
+    T2, T3 = _grid(step_sigma)
+    for name, target in (("horizontal", 250), ("vertical", 100)):
+        maps.sigma(name, T2[:2, :2], T3[:2, :2])  # warm: compile or load the library
+        t_lib, lib = _median_time(lambda n=name: maps.sigma(n, T2, T3), repeats)
+        flat = lib.reshape(-1, lib.shape[-1])
+        idx = np.arange(0, T2.size, max(1, T2.size // (300 if quick else 3000)))
+        _naive_sigma(name, T2.ravel()[:2], T3.ravel()[:2], p)  # warm: build the Functions
+        t_naive, naive = _median_time(
+            lambda n=name, i=idx: _naive_sigma(n, T2.ravel()[i], T3.ravel()[i], p),
+            max(1, repeats // 2),
+        )
+        rate_lib, rate_naive = T2.size / t_lib, len(idx) / t_naive
+        diff = float(np.max(np.abs(flat[idx] - naive[:, : flat.shape[1]]) / naive[:, :1]))
+        res[f"sigma_{name}"] = {
+            "grid_deg": step_sigma, "configurations": T2.size, "naive_subset": len(idx),
+            "library_configs_per_s": rate_lib, "naive_configs_per_s": rate_naive,
+            "ratio": rate_lib / rate_naive, "target_ratio": target,
+            "max_diff_rel_sigma_max": diff,
+        }  # fmt: skip
+    res["sigma_horizontal"]["target_configs_per_s"] = 5e6
+    P2, P3 = _grid(1.0 if not quick else 4.0)
+    maps.closed_loop_modes_grid("horizontal", P2[:2, :2], P3[:2, :2])
+    t_lib, lib = _median_time(lambda: maps.closed_loop_real_parts("horizontal", P2, P3), repeats)
+    flat = lib.reshape(-1, lib.shape[-1])
+    idx = np.arange(0, P2.size, max(1, P2.size // (50 if quick else 400)))
+    _naive_poles(P2.ravel()[:2], P3.ravel()[:2], par)  # warm
+    t_naive, naive = _median_time(lambda: _naive_poles(P2.ravel()[idx], P3.ravel()[idx], par), 1)
+    rate_lib, rate_naive = P2.size / t_lib, len(idx) / t_naive
+    ok = np.isfinite(flat[idx]).all(axis=1)
+    res["poles_lqr"] = {
+        "grid_deg": 1.0 if not quick else 4.0, "configurations": P2.size, "naive_subset": len(idx),
+        "library_configs_per_s": rate_lib, "naive_configs_per_s": rate_naive,
+        "ratio": rate_lib / rate_naive, "target_ratio": 40,
+        "max_diff_rel": float(np.max(np.abs(flat[idx][ok] - naive[ok]) / np.abs(naive[ok]))),
+    }  # fmt: skip
+    _singular_lines.cache_clear()
+    t_lines, lines = _median_time(
+        lambda: (
+            _singular_lines.cache_clear(),
+            _singular_lines("horizontal", par, 0.2, 6, 721, 100_000),
+        )[1],
+        max(1, repeats // 2),
+    )
+    res["singular_lines"] = {
+        "seconds": t_lines,
+        "target_seconds": 0.5,
+        "points": int(sum(len(ln.theta2) for ln in lines)),
+    }
+    env = dict(os.environ)
+    with tempfile.TemporaryDirectory() as tmp:
+        env["FLEXMODEL_CACHE"] = tmp
+        code = "import numpy as np, flexmodel.maps as m; m.sigma('horizontal', np.zeros(4), np.ones(4))"
+        res["first_call_with_compilation_s"] = _subprocess_time(code, env)
+        res["import_flexmodel_s"] = _subprocess_time("import flexmodel", env) - _subprocess_time(
+            "pass", env
+        )
+    res["targets_met"] = {
+        "sigma_horizontal_rate": res["sigma_horizontal"]["library_configs_per_s"] >= 5e6,
+        "sigma_horizontal_ratio": res["sigma_horizontal"]["ratio"] >= 250,
+        "sigma_vertical_ratio": res["sigma_vertical"]["ratio"] >= 100,
+        "poles_ratio": res["poles_lqr"]["ratio"] >= 40,
+        "singular_lines": t_lines < 0.5,
+        "first_call": res["first_call_with_compilation_s"] < 5,
+        "import": res["import_flexmodel_s"] < 1,
+    }
+    return res
+
+
+def report(res: dict[str, Any]) -> str:
+    """Human-readable table of :func:`run`'s results."""
+    lines = [
+        f"cores: {res['cores']}, compiled C: {res['compiled']}, median of {res['repeats']} repeats"
+    ]
+    for key in ("sigma_horizontal", "sigma_vertical", "poles_lqr"):
+        r = res[key]
+        lines.append(
+            f"{key:17s} {r['configurations']:>7d} configs: library {r['library_configs_per_s']:.3g}/s, "
+            f"naive {r['naive_configs_per_s']:.3g}/s (subset of {r['naive_subset']}), "
+            f"ratio {r['ratio']:.0f}x (target {r['target_ratio']}x)"
+        )
+    s = res["singular_lines"]
+    lines.append(
+        f"singular lines    {s['seconds']:.2f} s for {s['points']} points (target {s['target_seconds']} s)"
+    )
+    lines.append(
+        f"first call incl. compilation {res['first_call_with_compilation_s']:.2f} s; import {res['import_flexmodel_s']:.2f} s"
+    )
+    lines.append("targets met: " + ", ".join(f"{k}={v}" for k, v in res["targets_met"].items()))
+    return "\n".join(lines)
+
+
+def main_json(res: dict[str, Any]) -> str:
+    def clean(x: Any) -> Any:
+        if isinstance(x, dict):
+            return {k: clean(v) for k, v in x.items()}
+        if isinstance(x, (np.floating, float)):
+            return float(x) if math.isfinite(float(x)) else None
+        if isinstance(x, (np.bool_, bool)):
+            return bool(x)
+        if isinstance(x, np.integer):
+            return int(x)
+        return x
+
+    return json.dumps(clean(res), indent=1)
