@@ -72,6 +72,40 @@ int {name}_batch(const double* t2, const double* t3, const double* p,
 """
 
 
+_DRIVER_ROWS = r"""
+#include <stdlib.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+/* batch driver over rows: out[i*nout .. ] = f(x[i*k .. i*k+k-1], p) */
+int {name}_rows(const double* x, const double* p, double* out, long n, int nthreads) {{
+    int err = 0;
+#ifdef _OPENMP
+    if (nthreads > 0) omp_set_num_threads(nthreads);
+#pragma omp parallel reduction(|:err)
+#endif
+    {{
+        casadi_int iw[{sz_iw} + 1];
+        casadi_real w[{sz_w} + 1];
+        const casadi_real* arg[{sz_arg} + 1];
+        casadi_real* res[{sz_res} + 1];
+        long i;
+#ifdef _OPENMP
+#pragma omp for schedule(static)
+#endif
+        for (i = 0; i < n; ++i) {{
+            arg[0] = x + i * {k};
+            arg[1] = p;
+            res[0] = out + i * {nout};
+            err |= {name}(arg, res, iw, w, 0);
+        }}
+    }}
+    return err;
+}}
+"""
+
+
 def compiler_available() -> str | None:
     """Path of the C compiler used ($CC or gcc/cc), or None."""
     for cand in (os.environ.get("CC"), "gcc", "cc"):
@@ -98,6 +132,30 @@ class BatchedFunction:
     @property
     def compiled(self) -> bool:
         return self._lib is not None
+
+    def rows(self, x: np.ndarray, p: np.ndarray, threads: int = 0) -> np.ndarray:
+        """Outputs (N, nout) of ``f(x[i], p)`` for the rows of ``x`` (N, k)."""
+        xs = np.ascontiguousarray(x, dtype=np.float64)
+        pv = np.ascontiguousarray(p, dtype=np.float64)
+        n = xs.shape[0]
+        out = np.empty((n, self.nout), dtype=np.float64)
+        if n == 0:
+            return out
+        if self._lib is not None:
+            fn = getattr(self._lib, f"{self.function.name()}_rows")
+            dp = ctypes.POINTER(ctypes.c_double)
+            err = fn(
+                xs.ctypes.data_as(dp),
+                pv.ctypes.data_as(dp),
+                out.ctypes.data_as(dp),
+                ctypes.c_long(n),
+                ctypes.c_int(threads),
+            )
+            if err:
+                raise RuntimeError(f"{self.function.name()}: evaluation error in compiled code")
+            return out
+        F = self.function.map(n, "thread", max(threads, os.cpu_count() or 1))
+        return np.array(F(xs.T, np.repeat(pv[:, None], n, axis=1))).T
 
     def __call__(self, theta2: np.ndarray, theta3: np.ndarray, p: np.ndarray, threads: int = 0):
         """Outputs, shape ``theta2.shape + (nout,)``; angles in rad, ``p`` the parameter vector."""
@@ -137,13 +195,17 @@ def _generate(f: ca.Function, folder: Path) -> str:
         name=name, sz_iw=f.sz_iw(), sz_w=f.sz_w(), sz_arg=f.sz_arg(), sz_res=f.sz_res(),
         nout=f.nnz_out(0),
     )  # fmt: skip
-    return src + driver
+    rows = _DRIVER_ROWS.format(
+        name=name, sz_iw=f.sz_iw(), sz_w=f.sz_w(), sz_arg=f.sz_arg(), sz_res=f.sz_res(),
+        nout=f.nnz_out(0), k=f.nnz_in(0),
+    )  # fmt: skip
+    return src + (driver if f.nnz_in(0) == 3 else "") + rows
 
 
 def batched(f: ca.Function, compile: bool = True) -> BatchedFunction:
     """A batch evaluator of ``f(theta, p)`` with one dense output (see module doc)."""
-    if f.n_in() != 2 or f.n_out() != 1 or f.nnz_in(0) != 3:
-        raise ValueError("batched() needs f(theta (3), p) with one output")
+    if f.n_in() != 2 or f.n_out() != 1:
+        raise ValueError("batched() needs f(x, p) with one output")
     if f.nnz_out(0) != f.numel_out(0):
         raise ValueError("batched() needs a dense output")
     nout = f.nnz_out(0)
@@ -176,6 +238,7 @@ def batched(f: ca.Function, compile: bool = True) -> BatchedFunction:
         handle = ctypes.CDLL(str(lib))
     except OSError:
         return BatchedFunction(f, nout, None, None)
-    fn = getattr(handle, f"{f.name()}_batch")
-    fn.restype = ctypes.c_int
+    for suffix in ("_batch", "_rows"):
+        if hasattr(handle, f"{f.name()}{suffix}"):
+            getattr(handle, f"{f.name()}{suffix}").restype = ctypes.c_int
     return BatchedFunction(f, nout, lib, handle)

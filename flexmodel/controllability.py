@@ -146,12 +146,16 @@ def sigma_function(name: str) -> ca.Function:
 
 
 @cache
-def sigma_values_function(name: str) -> ca.Function:
-    """CasADi Function (theta, p) -> the singular values of Gc only (2m, dense)."""
+def sigma_values_function(name: str, scaled: bool = False) -> ca.Function:
+    """CasADi Function (theta, p) -> the singular values of Gc only (2m, dense).
+
+    ``scaled=True``: those of the time-scaled matrix (``sigma_scaled``).
+    """
     f = sigma_function(name)
     theta, p = ca.SX.sym("theta", 3), ca.SX.sym("p", len(PARAM_NAMES))
-    sv = ca.densify(f(theta, p)[0])
-    return ca.Function(f"sigma_values_{name}", [theta, p], [sv], ["theta", "p"], ["sigma"])
+    sv = ca.densify(f(theta, p)[2 if scaled else 0])
+    tag = "sigma_scaled" if scaled else "sigma_values"
+    return ca.Function(f"{tag}_{name}", [theta, p], [sv], ["theta", "p"], ["sigma"])
 
 
 def _pvec(params: Flebot2Params | None) -> np.ndarray:

@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
-from .controllability import sigma_grid
+from . import maps
 from .paper import POINTS
 from .params import Flebot2Params
 from .singular import Line, singular_lines
@@ -35,13 +35,14 @@ def _param_note(params: Flebot2Params | None) -> str:
     return "FLEBOT II, Table 1" + (" with " + ", ".join(changed) if changed else "")
 
 
-def fig3(params: Flebot2Params | None = None, n: int = 361) -> Figure:
+def fig3(params: Flebot2Params | None = None, n: int = 721) -> Figure:
     """Fig. 3: sigma_min of Gc (log scale) and the scaled ratio, horizontal subsystem."""
     t = np.linspace(0, math.pi, n)[1:-1]
     T2, T3 = np.meshgrid(t, t, indexing="xy")
-    g = sigma_grid("horizontal", T2, T3, params)
-    smin = g["sigma"][..., -1]
-    ratio = g["ratio_scaled"]
+    smin = maps.sigma("horizontal", T2, T3, params)[..., -1]
+    sc = maps.sigma("horizontal", T2, T3, params, scaled=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = sc[..., -1] / sc[..., 0]
     fig = Figure(figsize=(11, 4.6), layout="constrained")
     axes = fig.subplots(1, 2)
     d2, d3 = np.degrees(T2), np.degrees(T3)

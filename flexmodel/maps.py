@@ -48,8 +48,8 @@ def _flat(theta2, theta3):
 
 
 @cache
-def _sigma_batch(name: str) -> BatchedFunction:
-    return batched(sigma_values_function(name))
+def _sigma_batch(name: str, scaled: bool = False) -> BatchedFunction:
+    return batched(sigma_values_function(name, scaled))
 
 
 @cache
@@ -69,8 +69,12 @@ def sigma(
     theta3,
     params: Flebot2Params | None = None,
     out: str | Path | None = None,
+    scaled: bool = False,
 ) -> np.ndarray:
     """Singular values of Gc, descending, shape ``theta2.shape + (2m,)``.
+
+    ``scaled=True``: of the time-scaled matrix (see
+    :mod:`flexmodel.controllability`).
 
     Compiled C (see :mod:`flexmodel.compiled`), evaluated on the numpy
     buffers; ``out=`` also writes an ``.npz`` with the grid, the parameters
@@ -79,10 +83,14 @@ def sigma(
     shape, t2, t3 = _flat(theta2, theta3)
     par = Flebot2Params() if params is None else params
     with _progress(t2.size, f"sigma map ({name})"):
-        res = _sigma_batch(name)(t2, t3, par.vector()).reshape(shape + (-1,))
+        res = _sigma_batch(name, scaled)(t2, t3, par.vector()).reshape(shape + (-1,))
     if out is not None:
         _save(out, "sigma", res, theta2, theta3, par, name)
     return res
+
+
+#: Show a progress note on stderr for maps expected to take over a second.
+PROGRESS = True
 
 
 class _progress:
@@ -92,7 +100,7 @@ class _progress:
 
     def __init__(self, n: int, label: str) -> None:
         kind = "sigma" if label.startswith("sigma") else "poles"
-        self.show = n / self.RATE[kind] > 1.0
+        self.show = PROGRESS and n / self.RATE[kind] > 1.0
         self.label, self.n = label, n
 
     def __enter__(self) -> None:

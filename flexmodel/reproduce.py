@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__, closedloop, figures
+from . import __version__, closedloop, figures, maps
 from .control import default_weights
 from .model import subsystem
 from .params import Flebot2Params
@@ -79,6 +79,7 @@ def reproduce(
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     pr = _Progress(8, progress)
     t_start = time.perf_counter()
+    shown, maps.PROGRESS = maps.PROGRESS, False  # the stages report their own progress
     try:
         lines = pr.run("tracing the singular lines", lambda: singular_lines("horizontal", par))
         pr.run("Fig. 3 (sigma_min map)", lambda: figures.save(figures.fig3(par), stage, "fig3"))
@@ -99,6 +100,7 @@ def reproduce(
         for name in OUTPUT_FILES:
             shutil.move(str(stage / name), str(out / name))
     finally:
+        maps.PROGRESS = shown
         shutil.rmtree(stage, ignore_errors=True)
     return summary
 

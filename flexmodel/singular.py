@@ -30,11 +30,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, cached_property
 
 import casadi as ca
 import numpy as np
 
+from .compiled import BatchedFunction, batched
 from .controllability import sigma_function
 from .errors import ConfigurationError
 from .model import Subsystem, check_angle, subsystem
@@ -176,6 +177,19 @@ class CurveSystem:
             "H", [x, ca.vertcat(xp, t, p)], [ca.vertcat(F, ca.dot(t[:2], x[:2] - xp[:2]))]
         )
         self.corrector = ca.rootfinder("arclength", "newton", H, opts)
+        # one call per continuation step: the corrected point, its residual
+        # and the Jacobian there (for the next tangent)
+        xpm, tm, pm = ca.MX.sym("xp", n), ca.MX.sym("t", n), ca.MX.sym("p", p.shape[0])
+        sol = self.corrector(xpm, ca.vertcat(xpm, tm, pm))
+        self.step = ca.Function("step", [xpm, tm, pm], [sol, self.F(sol, pm), self.J(sol, pm)])
+        self._F_expr, self._x, self._p = F, x, p
+
+    @cached_property
+    def residual_rows(self) -> BatchedFunction:
+        """Compiled batch evaluator x (rows) -> [F(x); vec(dF/dx)] (for densification)."""
+        J = ca.jacobian(self._F_expr, self._x)
+        out = ca.densify(ca.vertcat(self._F_expr, ca.vec(J)))
+        return batched(ca.Function("curve_FJ", [self._x, self._p], [out]))
 
     def converged(self, x: np.ndarray, p: np.ndarray) -> bool:
         """Residual small relative to the size of the unknowns."""
@@ -401,6 +415,63 @@ def singular_points(
 # ---------------------------------------------------------------------------
 
 
+def _tangent_from(J: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
+    _, _, vt = np.linalg.svd(J)
+    t = vt[-1]
+    t = t / np.linalg.norm(t[:2])
+    if prev is not None and np.dot(t[:2], prev[:2]) < 0:
+        t = -t
+    return t
+
+
+def densify(
+    sys: CurveSystem, arr: np.ndarray, p: np.ndarray, step: float, iterations: int = 8
+) -> np.ndarray:
+    """Insert points so that consecutive ones are at most ``step`` apart (angles).
+
+    Each inserted point starts on the chord between two traced points and is
+    projected onto the curve by batched Newton on ``F(x) = 0`` with the
+    chord-normal hyperplane through its start (compiled residuals and
+    Jacobians for all points at once).  Raises if a point does not converge.
+    """
+    seg = np.hypot(*(np.diff(arr[:, :2], axis=0).T))
+    k = np.maximum(1, np.ceil(seg / step).astype(int))
+    if np.all(k == 1):
+        return arr
+    starts, dirs, owner = [], [], []
+    for i in np.flatnonzero(k > 1):
+        a, b = arr[i], arr[i + 1]
+        for j in range(1, k[i]):
+            starts.append(a + (b - a) * (j / k[i]))
+            dirs.append((b - a)[:2] / seg[i])
+            owner.append(i)
+    X0 = np.array(starts)
+    X = X0.copy()
+    D = np.array(dirs)
+    n = X.shape[1]
+    f = sys.residual_rows
+    for _ in range(iterations):
+        out = f.rows(X, p)
+        F, J = out[:, : n - 1], out[:, n - 1 :].reshape(-1, n, n - 1).transpose(0, 2, 1)
+        G = np.concatenate([F, np.einsum("ij,ij->i", D, X[:, :2] - X0[:, :2])[:, None]], axis=1)
+        JJ = np.concatenate(
+            [J, np.concatenate([D, np.zeros((len(X), n - 2))], axis=1)[:, None, :]], axis=1
+        )
+        X = X - np.linalg.solve(JJ, G[..., None])[..., 0]
+    F = f.rows(X, p)[:, : n - 1]
+    if not np.all(np.abs(F).max(axis=1) <= 1e-8 * (1.0 + np.abs(X).max(axis=1))):
+        raise RuntimeError("densification did not converge")
+    # merge in order
+    pieces = []
+    owner_arr = np.array(owner)
+    for i in range(len(arr) - 1):
+        pieces.append(arr[i : i + 1])
+        if k[i] > 1:
+            pieces.append(X[owner_arr == i])
+    pieces.append(arr[-1:])
+    return np.vstack(pieces)
+
+
 def _tangent(sys: CurveSystem, x: np.ndarray, p: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
     J = np.array(sys.J(x, p))
     _, _, vt = np.linalg.svd(J)
@@ -430,14 +501,17 @@ def trace_curve(
     closed = False
     while len(pts) < max_points:
         xp = x + h * t
-        sol = np.array(sys.corrector(xp, np.concatenate([xp, t, p]))).ravel()
+        out = sys.step(xp, t, p)
+        sol = np.array(out[0]).ravel()
+        res = np.abs(np.array(out[1])).max()
         dist = np.linalg.norm(sol[:2] - x[:2])
-        if not sys.converged(sol, p) or dist > 1.2 * h:
+        ok = np.all(np.isfinite(sol)) and res <= 1e-8 * (1.0 + np.abs(sol).max())
+        if not ok or dist > 1.2 * h:
             h /= 2
             if h < step * 1e-4:
                 raise RuntimeError("continuation failed: step size underflow")
             continue
-        t = _tangent(sys, sol, p, t)
+        t = _tangent_from(np.array(out[2]), t)
         x = sol
         pts.append(x.copy())
         travelled += dist
@@ -498,6 +572,8 @@ def _singular_lines(
     p = params.vector()
     sys = _system(name)
     step = math.radians(step_deg)
+    # trace with steps of up to 1.5 deg, then densify to step_deg by batched Newton
+    trace_step = max(step, math.radians(1.5))
     seeds: list[tuple[int, np.ndarray]] = []
     cuts = -math.pi + (np.arange(n_cuts) + 0.5) * TWO_PI / n_cuts
     for free in (1, 0):
@@ -506,9 +582,10 @@ def _singular_lines(
                 seeds.append((mode, sys.full(free, float(c), y)))
     lines: list[Line] = []
     for mode, x0 in seeds:
-        if any(ln.mode == mode and _near_polyline(x0[:2], ln, 3 * step) for ln in lines):
+        if any(ln.mode == mode and _near_polyline(x0[:2], ln, 3 * trace_step) for ln in lines):
             continue
-        arr, closed = trace_curve(sys, x0, p, step, max_points)
+        arr, closed = trace_curve(sys, x0, p, trace_step, max_points)
+        arr = densify(sys, arr, p, step)
         lines.append(Line(mode, arr[:, 0], arr[:, 1], closed))
     lines.sort(key=lambda ln: (ln.mode, float(wrap(ln.theta2[0]))))
     return tuple(lines)
