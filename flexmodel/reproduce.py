@@ -89,10 +89,10 @@ def reproduce(
         pr.run(
             "Fig. 5 (closed-loop pole maps)", lambda: figures.save(figures.fig5(par), stage, "fig5")
         )
-        maps = pr.run("controllable subspaces", lambda: {b: subspace_map(par, b) for b in BRANCHES})
+        smaps = pr.run("controllable subspaces", lambda: {b: subspace_map(par, b) for b in BRANCHES})
         pr.run("Fig. 6 (workspace)", lambda: figures.save(figures.fig6(par), stage, "fig6"))
         pr.run("Fig. 7 (step at A and B)", lambda: figures.save(figures.fig7(par), stage, "fig7"))
-        summary = pr.run("summary and report", lambda: _summary(par, lines, maps))
+        summary = pr.run("summary and report", lambda: _summary(par, lines, smaps))
         summary["run_time_s"] = dict(pr.times, total=round(time.perf_counter() - t_start, 3))
         (stage / "summary.json").write_text(json.dumps(_to_json(summary), indent=1) + "\n")
         (stage / "report.md").write_text(_report(summary))
@@ -105,7 +105,7 @@ def reproduce(
     return summary
 
 
-def _summary(par: Flebot2Params, lines, maps) -> dict[str, Any]:  # type: ignore[no-untyped-def]
+def _summary(par: Flebot2Params, lines, smaps) -> dict[str, Any]:  # type: ignore[no-untyped-def]
     s: dict[str, Any] = {"flexmodel": __version__, "params": par.to_dict()}
     pts = {}
     for name, (t2, t3) in figures.POINTS.items():
@@ -138,9 +138,9 @@ def _summary(par: Flebot2Params, lines, maps) -> dict[str, Any]:  # type: ignore
             }
         pts[name] = entry
     s["points"] = pts
-    s["subspace_count"] = {b: maps[b].count for b in BRANCHES}
+    s["subspace_count"] = {b: smaps[b].count for b in BRANCHES}
     s["subspaces"] = {
-        b: [{"id": r, "bounded_by": maps[b].bounded_by(r)} for r in range(1, maps[b].count + 1)]
+        b: [{"id": r, "bounded_by": smaps[b].bounded_by(r)} for r in range(1, smaps[b].count + 1)]
         for b in BRANCHES
     }
     ratio, _, t3 = vertical_min_ratio(par, n=721)
