@@ -11,7 +11,6 @@ between the two results is taken on the subset.
 from __future__ import annotations
 
 import json
-import math
 import os
 import statistics
 import subprocess
@@ -28,6 +27,7 @@ from .control import default_weights, design_plant
 from .model import subsystem
 from .params import Flebot2Params
 from .singular import _singular_lines
+from .util import jsonable
 
 __all__ = ["run"]
 
@@ -182,15 +182,4 @@ def report(res: dict[str, Any]) -> str:
 
 
 def main_json(res: dict[str, Any]) -> str:
-    def clean(x: Any) -> Any:
-        if isinstance(x, dict):
-            return {k: clean(v) for k, v in x.items()}
-        if isinstance(x, (np.floating, float)):
-            return float(x) if math.isfinite(float(x)) else None
-        if isinstance(x, (np.bool_, bool)):
-            return bool(x)
-        if isinstance(x, np.integer):
-            return int(x)
-        return x
-
-    return json.dumps(clean(res), indent=1)
+    return json.dumps(jsonable(res), indent=1)

@@ -25,6 +25,7 @@ from .errors import ConfigurationError, FlexmodelError
 from .model import SUBSYSTEM_NAMES, check_angle, subsystem
 from .paper import POINTS
 from .params import PARAM_NAMES, Flebot2Params, parse_assignments
+from .util import jsonable
 
 __all__ = ["main"]
 
@@ -34,22 +35,6 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def _jsonable(x: Any) -> Any:
-    """Convert numpy values to JSON, NaN and inf to ``null``."""
-    if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, (np.floating, float)):
-        v = float(x)
-        return v if math.isfinite(v) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
 
 
 def _params(args: argparse.Namespace) -> Flebot2Params:
@@ -93,7 +78,7 @@ def _cmd_modes(args: argparse.Namespace) -> int:
         "coupling_reaction": coupling["reaction"],
     }
     if args.json:
-        print(json.dumps(_jsonable(out)))
+        print(json.dumps(jsonable(out)))
         return 0
     print(f"{sub.name} subsystem at theta2 = {t2:g} deg, theta3 = {t3:g} deg")
     changed = {k: v for k, v in params.to_dict().items() if v != getattr(Flebot2Params(), k)}
@@ -128,7 +113,7 @@ def _cmd_singular(args: argparse.Namespace) -> int:
                 {"theta2_deg": t2, "mode": pt.mode, "theta3_deg": math.degrees(pt.theta3)}
             )
     if args.json:
-        print(json.dumps(_jsonable({"points": points})))
+        print(json.dumps(jsonable({"points": points})))
         return 0
     if not points:
         print(f"the {args.subsystem} subsystem has no singular points at the given theta2")
@@ -144,7 +129,7 @@ def _cmd_lines(args: argparse.Namespace) -> int:
     params = _params(args)
     lines = singular.singular_lines(args.subsystem, params)
     if args.json:
-        print(json.dumps(_jsonable({"lines": singular.lines_json(lines)})))
+        print(json.dumps(jsonable({"lines": singular.lines_json(lines)})))
         return 0
     if not lines:
         ratio, _, t3 = singular.vertical_min_ratio(params)
@@ -208,7 +193,7 @@ def _cmd_poles(args: argparse.Namespace) -> int:
     out = _loop_json(loop, params)
     out["theta2_deg"], out["theta3_deg"] = t2, t3
     if args.json:
-        print(json.dumps(_jsonable(out)))
+        print(json.dumps(jsonable(out)))
         return 0
     print(f"{loop.law} law, {loop.name} subsystem at theta2 = {t2:g} deg, theta3 = {t3:g} deg")
     if not loop.stabilizable:
@@ -269,7 +254,7 @@ def _cmd_step(args: argparse.Namespace) -> int:
         fig.savefig(plot, dpi=150)
         out["plot"] = str(plot)
     if args.json:
-        print(json.dumps(_jsonable(out)))
+        print(json.dumps(jsonable(out)))
         return 0
     print(
         f"step of {out['step_deg']:g} deg in theta1 at theta2 = {t2:g} deg, theta3 = {t3:g} deg ({args.law} law)"
@@ -312,7 +297,7 @@ def _cmd_subspace(args: argparse.Namespace) -> int:
         "bounded_by": None if sid is None else smap.bounded_by(sid),
     }
     if args.json:
-        print(json.dumps(_jsonable(out)))
+        print(json.dumps(jsonable(out)))
         return 0
     if sid is None:
         print(f"({t2:g}, {t3:g}) deg lies on a singular line ({branch})")
@@ -358,7 +343,7 @@ def _cmd_crossings(args: argparse.Namespace) -> int:
         ],
     }
     if args.json:
-        print(json.dumps(_jsonable(out)))
+        print(json.dumps(jsonable(out)))
         return 0
     if not cr:
         print("the segment crosses no singular line")
@@ -411,17 +396,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _writable_dir(path: str) -> Path:
-    """The output folder, checked before any work is done (created if absent)."""
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise ConfigurationError(f"--out {path!r} exists and is not a folder")
-    probe = out.absolute()
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir():
-        raise ConfigurationError(f"--out {path!r} cannot be created: {str(probe)!r} is a file")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise ConfigurationError(f"--out {path!r} is not writable")
+    """The output folder, checked before any work is done, then created."""
+    out = _check_out(path)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -29,48 +29,32 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .util import cache_dir
+
 __all__ = ["BatchedFunction", "batched", "compiler_available"]
 
 CFLAGS = ("-O3", "-fPIC", "-shared", "-fopenmp", "-ffp-contract=off")
 
 _DRIVER = r"""
-#include <stdlib.h>
-#ifdef _OPENMP
-#include <omp.h>
-#endif
+/* batch driver over configurations: f(theta = [0, t2[i], t3[i]], p) */
+int {name}_rows(const double* x, const double* p, double* out, long n, int nthreads);
 
-/* batch driver: out[i*nout .. ] = f(theta = [0, t2[i], t3[i]], p) */
 int {name}_batch(const double* t2, const double* t3, const double* p,
                  double* out, long n, int nthreads) {{
-    int err = 0;
-#ifdef _OPENMP
-    if (nthreads > 0) omp_set_num_threads(nthreads);
-#pragma omp parallel reduction(|:err)
-#endif
-    {{
-        casadi_int iw[{sz_iw} + 1];
-        casadi_real w[{sz_w} + 1];
-        const casadi_real* arg[{sz_arg} + 1];
-        casadi_real* res[{sz_res} + 1];
-        double theta[3];
-        long i;
-        theta[0] = 0.0;
-#ifdef _OPENMP
-#pragma omp for schedule(static)
-#endif
-        for (i = 0; i < n; ++i) {{
-            theta[1] = t2[i];
-            theta[2] = t3[i];
-            arg[0] = theta;
-            arg[1] = p;
-            res[0] = out + i * {nout};
-            err |= {name}(arg, res, iw, w, 0);
-        }}
+    int err;
+    long i;
+    double* x = (double*) malloc(3 * (size_t) n * sizeof(double));
+    if (!x) return 1;
+    for (i = 0; i < n; ++i) {{
+        x[3 * i] = 0.0;
+        x[3 * i + 1] = t2[i];
+        x[3 * i + 2] = t3[i];
     }}
+    err = {name}_rows(x, p, out, n, nthreads);
+    free(x);
     return err;
 }}
 """
-
 
 _DRIVER_ROWS = r"""
 #include <stdlib.h>
@@ -112,12 +96,6 @@ def compiler_available() -> str | None:
         if cand and shutil.which(cand):
             return shutil.which(cand)
     return None
-
-
-def _cache_dir() -> Path:
-    env = os.environ.get("FLEXMODEL_CACHE")
-    base = Path(env) if env else Path.home() / ".cache" / "flexmodel"
-    return base / "compiled"
 
 
 @dataclass
@@ -191,15 +169,12 @@ def _generate(f: ca.Function, folder: Path) -> str:
     cg.add(f)
     cg.generate(str(folder) + os.sep)
     src = (folder / f"{name}.c").read_text()
-    driver = _DRIVER.format(
-        name=name, sz_iw=f.sz_iw(), sz_w=f.sz_w(), sz_arg=f.sz_arg(), sz_res=f.sz_res(),
-        nout=f.nnz_out(0),
-    )  # fmt: skip
+    driver = _DRIVER.format(name=name)
     rows = _DRIVER_ROWS.format(
         name=name, sz_iw=f.sz_iw(), sz_w=f.sz_w(), sz_arg=f.sz_arg(), sz_res=f.sz_res(),
         nout=f.nnz_out(0), k=f.nnz_in(0),
     )  # fmt: skip
-    return src + (driver if f.nnz_in(0) == 3 else "") + rows
+    return src + rows + (driver if f.nnz_in(0) == 3 else "")
 
 
 def batched(f: ca.Function, compile: bool = True) -> BatchedFunction:
@@ -215,7 +190,7 @@ def batched(f: ca.Function, compile: bool = True) -> BatchedFunction:
     with tempfile.TemporaryDirectory() as tmp:
         src = _generate(f, Path(tmp))
     key = hashlib.sha256("\n".join([src, ca.__version__, cc, *CFLAGS]).encode()).hexdigest()[:16]
-    lib = _cache_dir() / f"{f.name()}-{key}.so"
+    lib = cache_dir("compiled") / f"{f.name()}-{key}.so"
     if not lib.exists():
         try:
             lib.parent.mkdir(parents=True, exist_ok=True)

@@ -18,13 +18,12 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from . import __version__, closedloop, figures, maps
 from .control import default_weights
 from .model import subsystem
 from .params import Flebot2Params
 from .singular import distance_to_lines, lines_json, singular_lines, vertical_min_ratio
+from .util import jsonable
 from .workspace import BRANCHES, subspace_map
 
 __all__ = ["reproduce", "OUTPUT_FILES"]
@@ -54,21 +53,6 @@ class _Progress:
         return out
 
 
-def _to_json(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {k: _to_json(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_to_json(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _to_json(x.tolist())
-    if isinstance(x, (float, np.floating)):
-        v = float(x)
-        return v if math.isfinite(v) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
-
-
 def reproduce(
     out: Path, params: Flebot2Params | None = None, progress: bool = True
 ) -> dict[str, Any]:
@@ -89,12 +73,14 @@ def reproduce(
         pr.run(
             "Fig. 5 (closed-loop pole maps)", lambda: figures.save(figures.fig5(par), stage, "fig5")
         )
-        smaps = pr.run("controllable subspaces", lambda: {b: subspace_map(par, b) for b in BRANCHES})
+        smaps = pr.run(
+            "controllable subspaces", lambda: {b: subspace_map(par, b) for b in BRANCHES}
+        )
         pr.run("Fig. 6 (workspace)", lambda: figures.save(figures.fig6(par), stage, "fig6"))
         pr.run("Fig. 7 (step at A and B)", lambda: figures.save(figures.fig7(par), stage, "fig7"))
         summary = pr.run("summary and report", lambda: _summary(par, lines, smaps))
         summary["run_time_s"] = dict(pr.times, total=round(time.perf_counter() - t_start, 3))
-        (stage / "summary.json").write_text(json.dumps(_to_json(summary), indent=1) + "\n")
+        (stage / "summary.json").write_text(json.dumps(jsonable(summary), indent=1) + "\n")
         (stage / "report.md").write_text(_report(summary))
         out.mkdir(parents=True, exist_ok=True)
         for name in OUTPUT_FILES:

@@ -473,14 +473,7 @@ def densify(
 
 
 def _tangent(sys: CurveSystem, x: np.ndarray, p: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
-    J = np.array(sys.J(x, p))
-    _, _, vt = np.linalg.svd(J)
-    t = vt[-1]
-    t = t / np.linalg.norm(t[:2])
-    # orient by the angle components: the others may be large and turn fast
-    if prev is not None and np.dot(t[:2], prev[:2]) < 0:
-        t = -t
-    return t
+    return _tangent_from(np.array(sys.J(x, p)), prev)
 
 
 def trace_curve(

@@ -32,7 +32,6 @@ import math
 import os
 from dataclasses import dataclass
 from functools import cache
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -41,6 +40,7 @@ from .errors import ConfigurationError
 from .model import check_angle, subsystem
 from .params import PARAM_NAMES, Flebot2Params
 from .singular import NEWTON_TOL, Line, _batch, _clamped_batch, singular_lines, wrap
+from .util import cache_dir
 
 __all__ = [
     "tip_position",
@@ -349,7 +349,7 @@ class SubspaceMap:
         self._bounds = np.array(sorted(bounds), dtype=int).reshape(-1, 3)
 
     def _save(self, key: str) -> None:
-        path = _cache_dir() / f"subspaces-{key}.npz"
+        path = cache_dir() / f"subspaces-{key}.npz"
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
@@ -359,7 +359,7 @@ class SubspaceMap:
             pass  # a cache only
 
     def _load(self, key: str) -> bool:
-        path = _cache_dir() / f"subspaces-{key}.npz"
+        path = cache_dir() / f"subspaces-{key}.npz"
         try:
             with np.load(path) as data:
                 label, bounds = data["label"], data["bounds"]
@@ -461,12 +461,6 @@ class SubspaceMap:
             if d < best:
                 best, arg = d, k
         return arg
-
-
-def _cache_dir() -> Path:
-    """Folder of the on-disk cache: $FLEXMODEL_CACHE or ~/.cache/flexmodel."""
-    env = os.environ.get("FLEXMODEL_CACHE")
-    return Path(env) if env else Path.home() / ".cache" / "flexmodel"
 
 
 def _cache_key(params: Flebot2Params, branch: str, n2: int, n3: int, margin: float) -> str:
