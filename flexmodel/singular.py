@@ -246,15 +246,36 @@ def _system(name: str) -> _System:
 # ---------------------------------------------------------------------------
 
 
+@cache
+def _mk_batch(name: str) -> BatchedFunction:
+    """Compiled batch evaluator theta -> [vec(M); vec(K)] of a subsystem."""
+    sub = subsystem(name)
+    theta, p = ca.SX.sym("theta", 3), ca.SX.sym("p", len(PARAM_NAMES))
+    out = ca.densify(ca.vertcat(ca.vec(sub.M(theta, p)), ca.vec(sub.K(theta, p))))
+    return batched(ca.Function(f"MK_{name}", [theta, p], [out]))
+
+
 def _batch(sub: Subsystem, theta2: np.ndarray, theta3: np.ndarray, p: np.ndarray):
-    """M and K over a batch of configurations, arrays (N, n, n)."""
-    n = theta2.size
-    th = np.vstack([np.zeros(n), theta2, theta3])
-    P = np.repeat(p[:, None], n, axis=1)
+    """M and K over a batch of configurations, arrays (N, n, n) (compiled)."""
     nq = len(sub.coordinates)
-    M = np.array(sub.M.map(n, "serial")(th, P)).reshape(nq, n, nq).transpose(1, 0, 2)
-    K = np.array(sub.K.map(n, "serial")(th, P)).reshape(nq, n, nq).transpose(1, 0, 2)
+    out = _mk_batch(sub.name)(np.ravel(theta2), np.ravel(theta3), p)
+    N = out.shape[0]
+    M = out[:, : nq * nq].reshape(N, nq, nq).transpose(0, 2, 1)
+    K = out[:, nq * nq :].reshape(N, nq, nq).transpose(0, 2, 1)
     return M, K
+
+
+def carry_sign(phi: np.ndarray, M22: np.ndarray) -> np.ndarray:
+    """Flip eigenvectors along a path so that consecutive ones have M22-dot > 0.
+
+    ``phi`` (N, m, m), columns = modes; vectorised: the sign of point j is the
+    product of the signs of the consecutive dots up to j.
+    """
+    dots = np.einsum("jai,jab,jbi->ji", phi[1:], M22[1:], phi[:-1])
+    sign = np.concatenate(
+        [np.ones((1, phi.shape[2])), np.cumprod(np.where(dots < 0, -1.0, 1.0), axis=0)]
+    )
+    return phi * sign[:, None, :]
 
 
 def _clamped_batch(M22: np.ndarray, K22: np.ndarray):
@@ -276,9 +297,7 @@ def _scan(sub: Subsystem, free: int, fixed_value: float, grid: np.ndarray, p: np
     M12, M22, K22 = M[:, :nj, nj:], M[:, nj:, nj:], K[:, nj:, nj:]
     lam, phi = _clamped_batch(M22, K22)
     # carry the eigenvector sign continuously along the scan (M22-inner product)
-    for j in range(1, len(grid)):
-        dots = np.einsum("ai,ab,bi->i", phi[j], M22[j], phi[j - 1])
-        phi[j] *= np.where(dots < 0, -1.0, 1.0)
+    phi = carry_sign(phi, M22)
     f = np.einsum("ja,jai->ij", M12[:, 0, :], phi)
     return f, lam, phi
 

@@ -39,7 +39,7 @@ import numpy as np
 from .errors import ConfigurationError
 from .model import check_angle, subsystem
 from .params import PARAM_NAMES, Flebot2Params
-from .singular import NEWTON_TOL, Line, _batch, _clamped_batch, singular_lines, wrap
+from .singular import NEWTON_TOL, Line, _batch, _clamped_batch, carry_sign, singular_lines, wrap
 from .util import cache_dir
 
 __all__ = [
@@ -184,9 +184,7 @@ def crossings(
     nj = sub.n_joints
     M12, M22, K22 = M[:, :nj, nj:], M[:, nj:, nj:], K[:, nj:, nj:]
     lam, phi = _clamped_batch(M22, K22)
-    for j in range(1, n):
-        dots = np.einsum("ai,ab,bi->i", phi[j], M22[j], phi[j - 1])
-        phi[j] *= np.where(dots < 0, -1.0, 1.0)
+    phi = carry_sign(phi, M22)
     f = np.einsum("ja,jai->ij", M12[:, 0, :], phi)
     solver = _segment_solver(name)
     par_vec = np.concatenate([a, b, p])
