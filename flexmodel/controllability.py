@@ -19,8 +19,9 @@ small singular value (which would square its conditioning):
   accurate to ``eps * sigma_max^2``, hence ``sigma_min`` to ``eps *
   sigma_max``.
 
-Both subsystems of FLEBOT II have ``m = 2`` elastic coordinates; the closed
-forms are implemented for ``m <= 2`` (a larger ``m`` raises).
+Both subsystems of FLEBOT II have ``m = 2`` elastic coordinates and use these
+closed forms; a model with ``m > 2`` gets :func:`jacobi_singular_values`, an
+unrolled one-sided Jacobi SVD in SX (same accuracy, any ``m``).
 
 Scaled variant: ``A^k`` grows like ``omega^k``, so the raw Gc mixes scales.
 ``sigma_scaled`` are the singular values of Gc for Eq. (9) written in the
@@ -88,16 +89,52 @@ def krylov_matrix(name: str) -> ca.Function:
     return ca.Function(f"C2_{name}", [theta, p], [_C2(sub, theta, p)], ["theta", "p"], ["C2"])
 
 
+#: Sweeps of the unrolled one-sided Jacobi SVD used for m > 2.
+JACOBI_SWEEPS = 10
+
+
+def jacobi_singular_values(C: ca.SX, sweeps: int = JACOBI_SWEEPS) -> ca.SX:
+    """Singular values (descending) of an m x k SX matrix, k >= m, any m.
+
+    One-sided Jacobi on the rows, unrolled for a fixed number of sweeps: each
+    rotation makes a pair of rows orthogonal; at convergence the row norms
+    are the singular values.  Accurate to rounding relative to each value,
+    small ones included (no C C^T is formed).  A pair that is already
+    orthogonal is left alone (no division by zero).
+    """
+    m = C.shape[0]
+    rows = [C[i, :] for i in range(m)]
+    for _ in range(sweeps):
+        for i in range(m - 1):
+            for j in range(i + 1, m):
+                a = ca.dot(rows[i], rows[i])
+                b = ca.dot(rows[j], rows[j])
+                g = ca.dot(rows[i], rows[j])
+                zeta = (b - a) / ca.if_else(g == 0, 1, 2 * g)
+                t = ca.sign(zeta) / (ca.fabs(zeta) + ca.sqrt(1 + zeta**2))
+                t = ca.if_else(zeta == 0, 1, t)
+                cs = ca.if_else(g == 0, 1, 1 / ca.sqrt(1 + t**2))
+                sn = ca.if_else(g == 0, 0, cs * t)
+                ri, rj = rows[i], rows[j]
+                rows[i], rows[j] = cs * ri - sn * rj, sn * ri + cs * rj
+    sv = [ca.norm_2(r.T) for r in rows]
+    # sorting network (descending)
+    for i in range(m):
+        for j in range(m - 1 - i):
+            hi, lo = ca.fmax(sv[j], sv[j + 1]), ca.fmin(sv[j], sv[j + 1])
+            sv[j], sv[j + 1] = hi, lo
+    return ca.vertcat(*sv)
+
+
 def _sv_small(C: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """(sigma_max, sigma_min) of an m x k matrix, m <= 2, k >= m."""
+    """(sigma_max, sigma_min) of an m x k matrix, k >= m (closed form for m <= 2)."""
     m, k = C.shape
     if m == 1:
         s = ca.norm_2(C.T)
         return s, s
-    if m != 2:
-        raise NotImplementedError(
-            f"singular values in SX are implemented for up to 2 elastic coordinates, got {m}"
-        )
+    if m > 2:
+        sv = jacobi_singular_values(C)
+        return sv[0], sv[m - 1]
     G = C @ C.T
     half_tr = (G[0, 0] + G[1, 1]) / 2
     rad = ca.sqrt(((G[0, 0] - G[1, 1]) / 2) ** 2 + G[0, 1] ** 2)
@@ -131,8 +168,13 @@ def sigma_function(name: str) -> ca.Function:
     C2s = _C2(sub, theta, p, omega_ref)
     outs = []
     for C in (C2, C2s):
-        smax, smin = _sv_small(C)
-        sv = ca.vertcat(smax, smax, smin, smin) if m == 2 else ca.vertcat(smax, smax)
+        if m <= 2:
+            smax, smin = _sv_small(C)
+            sv = ca.vertcat(smax, smax, smin, smin) if m == 2 else ca.vertcat(smax, smax)
+        else:
+            one = jacobi_singular_values(C)
+            smax, smin = one[0], one[m - 1]
+            sv = ca.vertcat(*[one[i] for i in range(m) for _ in range(2)])
         ratio = ca.if_else(smax > 0, smin / smax, np.nan)
         outs += [sv, ratio]
     det = ca.det(C2) if sub.n_joints == 1 else ca.SX(np.nan)

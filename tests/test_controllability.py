@@ -149,3 +149,20 @@ def test_modal_participation_is_a_fraction_and_vanishes_on_lines(rng):
         rho = ctl.modal_coupling("horizontal", pt.theta2, pt.theta3)["participation"]
         assert rho[pt.mode - 1] < 1e-20
         assert rho[2 - pt.mode] > 1e-6 or pt.on_vertical_axis
+
+
+@pytest.mark.parametrize("shape", [(3, 3), (3, 6), (4, 8), (5, 5)])
+def test_jacobi_singular_values_for_any_m(shape, rng):
+    m, k = shape
+    X = ca.SX.sym("X", m, k)
+    f = ca.Function("sv", [X], [ctl.jacobi_singular_values(X)])
+    for scale in (1.0, 1e-6):
+        A = rng.normal(size=shape)
+        # a matrix with a tiny singular value: small ones keep their digits
+        U, s, Vt = np.linalg.svd(A, full_matrices=False)
+        s[-1] *= scale
+        A = (U * s) @ Vt
+        got = np.array(f(A)).ravel()
+        ref = np.linalg.svd(A, compute_uv=False)
+        np.testing.assert_allclose(got, ref, rtol=1e-10, atol=1e-12 * ref[0])
+    np.testing.assert_array_equal(np.array(f(np.zeros(shape))).ravel(), 0)
