@@ -117,10 +117,10 @@ def _cmd_singular(args: argparse.Namespace) -> int:
         return 0
     if not points:
         print(f"the {args.subsystem} subsystem has no singular points at the given theta2")
-    for pt in points:
+    for row in points:
         print(
-            f"theta2 = {pt['theta2_deg']:g} deg: mode {pt['mode']} uncontrollable "
-            f"at theta3 = {pt['theta3_deg']:.9f} deg"
+            f"theta2 = {row['theta2_deg']:g} deg: mode {row['mode']} uncontrollable "
+            f"at theta3 = {row['theta3_deg']:.9f} deg"
         )
     return 0
 

@@ -258,9 +258,20 @@ def closed_loop_real_parts(
     from .closedloop import closed_loop
 
     shape, t2, t3 = _flat(theta2, theta3)
-    out = np.full((t2.size, subsystem(name).n_elastic), np.nan)
+    real = np.full((t2.size, subsystem(name).n_elastic), np.nan)
     for k in range(t2.size):
-        res = closed_loop(name, t2[k], t3[k], params, law="structured", weights=weights)
-        if res.stabilizable:
-            out[k] = [mp.real for mp in res.modes]
-    return out.reshape(shape + (out.shape[1],))
+        loop = closed_loop(name, t2[k], t3[k], params, law="structured", weights=weights)
+        if loop.stabilizable:
+            real[k] = [mp.real for mp in loop.modes if mp is not None]
+    result = real.reshape(shape + (real.shape[1],))
+    if out is not None:
+        _save(
+            out,
+            "real_parts",
+            result,
+            theta2,
+            theta3,
+            Flebot2Params() if params is None else params,
+            name,
+        )
+    return result

@@ -65,3 +65,13 @@ def test_closed_loop_real_parts_shape_and_signs(rng):
 def test_non_finite_angles_rejected():
     with pytest.raises(flexmodel.ConfigurationError, match="finite"):
         maps.sigma("horizontal", np.array([0.1, np.nan]), np.array([0.1, 0.2]))
+
+
+def test_structured_real_parts_on_a_small_batch(tmp_path):
+    T2 = np.array([0.6, 1.2])
+    T3 = np.array([-1.0, 2.0])
+    re = maps.closed_loop_real_parts("horizontal", T2, T3, law="structured", out=tmp_path / "s.npz")
+    lqr = maps.closed_loop_real_parts("horizontal", T2, T3)
+    assert re.shape == (2, 2) and np.all(re < 0) and np.all(lqr < 0)
+    with np.load(tmp_path / "s.npz") as d:
+        np.testing.assert_array_equal(d["real_parts"], re)
