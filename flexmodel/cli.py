@@ -238,7 +238,7 @@ def _cmd_step(args: argparse.Namespace) -> int:
         "law": args.law,
         "step_deg": math.degrees(r.step_rad),
         "modes": [
-            {"mode": m.mode, "real": m.real, "imag": m.imag, "zeta": m.zeta} for m in r.loop.modes
+            {"mode": m.mode, "real": m.real, "imag": m.imag, "zeta": m.zeta} for m in r.modes
         ],
         "identified": ident,
         "t_s": r.t[::every],
@@ -259,7 +259,7 @@ def _cmd_step(args: argparse.Namespace) -> int:
     print(
         f"step of {out['step_deg']:g} deg in theta1 at theta2 = {t2:g} deg, theta3 = {t3:g} deg ({args.law} law)"
     )
-    for m, d in zip(r.loop.modes, ident):
+    for m, d in zip(r.modes, ident):
         print(
             f"mode {m.mode}: pole zeta = {m.zeta:.4f}; identified from the response: "
             + (

@@ -101,7 +101,7 @@ def closed_loop(
         res = lqr(A, B, w.Q, w.R) if law == "lqr" else structured(A, B, w.Q, w.R, sub.n_joints)
     except NotStabilizableError as exc:
         freqs = sub.modes(t2, t3, par).clamped_rad_s
-        modes = [None] * sub.n_elastic
+        modes: list[ModePole | None] = [None for _ in range(sub.n_elastic)]
         if len(exc.poles):
             om = abs(exc.poles[0].imag)
             i = int(np.argmin(np.abs(freqs - om)))
@@ -122,6 +122,11 @@ class StepResponse:
     step_rad: float
     loop: ClosedLoop
     coordinates: tuple[str, ...]
+
+    @property
+    def modes(self) -> list[ModePole]:
+        """The closed-loop poles of the vibration modes (the loop is stabilised)."""
+        return [m for m in self.loop.modes if m is not None]
 
     @property
     def theta1(self) -> np.ndarray:

@@ -197,7 +197,7 @@ def fig7(params: Flebot2Params | None = None, law: str = "structured") -> Figure
         zs = ", ".join(
             f"mode {m.mode}: zeta = {m.zeta:.4f}"
             + (f" (identified {d['zeta']:.4f})" if np.isfinite(d["zeta"]) else "")
-            for m, d in zip(r.loop.modes, ident)
+            for m, d in zip(r.modes, ident)
         )
         ax.set_title(
             f"({'ab'[col]}) point {name}: theta2 = {t2:g} deg, theta3 = {t3:g} deg\n{zs}",
@@ -229,7 +229,7 @@ def step_figure(resp, ident=None) -> Figure:  # type: ignore[no-untyped-def]
     ax2.set_ylabel("deflection [mm]")
     ax2.set_xlabel("time [s]")
     ax2.legend(fontsize=8)
-    zs = ", ".join(f"mode {m.mode}: zeta = {m.zeta:.4f}" for m in resp.loop.modes)
+    zs = ", ".join(f"mode {m.mode}: zeta = {m.zeta:.4f}" for m in resp.modes)
     ax1.set_title(
         f"step of {math.degrees(resp.step_rad):g} deg at theta2 = {math.degrees(resp.loop.theta2):g} deg, "
         f"theta3 = {math.degrees(resp.loop.theta3):g} deg ({resp.loop.law})\n{zs}",

@@ -119,7 +119,7 @@ def _summary(par: Flebot2Params, lines, smaps) -> dict[str, Any]:  # type: ignor
                         "zeta_identified": d["zeta"],
                         "peaks": d["peaks"],
                     }
-                    for m, d in zip(resp.loop.modes, ident)
+                    for m, d in zip(resp.modes, ident)
                 ],  # fmt: skip
             }
         pts[name] = entry
