@@ -93,14 +93,19 @@ def run(repeats: int = 5, quick: bool = False) -> dict[str, Any]:
     T2, T3 = _grid(step_sigma)
     for name, target in (("horizontal", 250), ("vertical", 100)):
         maps.sigma(name, T2[:2, :2], T3[:2, :2])  # warm: compile or load the library
-        t_lib, lib = _median_time(lambda n=name: maps.sigma(n, T2, T3), repeats)
+
+        def lib_run(n: str = name) -> np.ndarray:
+            return maps.sigma(n, T2, T3)
+
+        t_lib, lib = _median_time(lib_run, repeats)
         flat = lib.reshape(-1, lib.shape[-1])
         idx = np.arange(0, T2.size, max(1, T2.size // (300 if quick else 3000)))
         _naive_sigma(name, T2.ravel()[:2], T3.ravel()[:2], p)  # warm: build the Functions
-        t_naive, naive = _median_time(
-            lambda n=name, i=idx: _naive_sigma(n, T2.ravel()[i], T3.ravel()[i], p),
-            max(1, repeats // 2),
-        )
+
+        def naive_run(n: str = name, i: np.ndarray = idx) -> np.ndarray:
+            return _naive_sigma(n, T2.ravel()[i], T3.ravel()[i], p)
+
+        t_naive, naive = _median_time(naive_run, max(1, repeats // 2))
         rate_lib, rate_naive = T2.size / t_lib, len(idx) / t_naive
         diff = float(np.max(np.abs(flat[idx] - naive[:, : flat.shape[1]]) / naive[:, :1]))
         res[f"sigma_{name}"] = {
@@ -126,11 +131,13 @@ def run(repeats: int = 5, quick: bool = False) -> dict[str, Any]:
         "max_diff_rel": float(np.max(np.abs(flat[idx][ok] - naive[ok]) / np.abs(naive[ok]))),
     }  # fmt: skip
     _singular_lines.cache_clear()
+
+    def lines_run() -> tuple:  # type: ignore[type-arg]
+        _singular_lines.cache_clear()
+        return _singular_lines("horizontal", par, 0.2, 6, 721, 100_000)
+
     t_lines, lines = _median_time(
-        lambda: (
-            _singular_lines.cache_clear(),
-            _singular_lines("horizontal", par, 0.2, 6, 721, 100_000),
-        )[1],
+        lines_run,
         max(1, repeats // 2),
     )
     res["singular_lines"] = {

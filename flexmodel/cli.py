@@ -94,7 +94,7 @@ def _cmd_modes(args: argparse.Namespace) -> int:
         print(
             f"{i:>4}  {c:>16.6f}  {f:>14.6f}  {c / (2 * math.pi):>13.6f}  {f / (2 * math.pi):>10.6f}"
         )
-    print("singular values of Gc: " + ", ".join(f"{x:.6g}" for x in sv["sigma"]))
+    print("singular values of Gc: " + ", ".join(f"{x:.6g}" for x in np.atleast_1d(sv["sigma"])))
     print(f"sigma_min/sigma_max = {sv['ratio']:.3e} (scaled: {sv['ratio_scaled']:.3e})")
     print(
         "modal participation (0 = uncontrollable): "
@@ -153,7 +153,7 @@ def _state_names(name: str) -> list[str]:
 
 
 def _loop_json(loop: closedloop.ClosedLoop, params: Flebot2Params) -> dict[str, Any]:
-    modes = [
+    modes: list[dict[str, Any] | None] = [
         None if m is None else {"mode": m.mode, "real": m.real, "imag": m.imag, "zeta": m.zeta}
         for m in loop.modes
     ]
@@ -302,7 +302,7 @@ def _cmd_subspace(args: argparse.Namespace) -> int:
     if sid is None:
         print(f"({t2:g}, {t3:g}) deg lies on a singular line ({branch})")
     else:
-        lines = ", ".join(f"mode {b['mode']} line {b['line']}" for b in out["bounded_by"])
+        lines = ", ".join(f"mode {b['mode']} line {b['line']}" for b in smap.bounded_by(sid))
         print(
             f"({t2:g}, {t3:g}) deg is in subspace {sid} of {smap.count} ({branch}), bounded by {lines}"
         )
@@ -347,7 +347,7 @@ def _cmd_crossings(args: argparse.Namespace) -> int:
         return 0
     if not cr:
         print("the segment crosses no singular line")
-    for c in out["crossings"]:
+    for c in out["crossings"]:  # type: ignore[attr-defined]
         print(
             f"s = {c['s']:.9f}: mode {c['mode']} line at ({c['theta2_deg']:.9f}, {c['theta3_deg']:.9f}) deg"
         )

@@ -108,8 +108,7 @@ def closed_loop(
             modes[i] = ModePole(i + 1, float(exc.poles[0].real), om, 0.0)
         return ClosedLoop(name, law, t2, t3, w, False, None, None, modes, exc.poles, A, B)
     lam, mp = closed_loop_modes(name, t2, t3, A - B @ res.K, par)
-    modes: list[ModePole | None] = list(mp)
-    return ClosedLoop(name, law, t2, t3, w, True, res, lam, modes, np.array([]), A, B)
+    return ClosedLoop(name, law, t2, t3, w, True, res, lam, list(mp), np.array([]), A, B)
 
 
 @dataclass(frozen=True)
@@ -236,7 +235,14 @@ def identify_damping(
         half = np.mean(np.diff(ts))
         wd = math.pi / half
         s = -slope
-        out.append({"mode": i + 1, "zeta": s / math.hypot(s, wd), "omega_d": wd, "peaks": len(sel)})
+        out.append(
+            {
+                "mode": i + 1,
+                "zeta": float(s / math.hypot(s, wd)),
+                "omega_d": float(wd),
+                "peaks": len(sel),
+            }
+        )
     return out
 
 

@@ -189,7 +189,9 @@ def batched(f: ca.Function, compile: bool = True) -> BatchedFunction:
         return BatchedFunction(f, nout, None, None)
     with tempfile.TemporaryDirectory() as tmp:
         src = _generate(f, Path(tmp))
-    key = hashlib.sha256("\n".join([src, ca.__version__, cc, *CFLAGS]).encode()).hexdigest()[:16]
+    key = hashlib.sha256(
+        "\n".join([src, ca.CasadiMeta.version(), cc, *CFLAGS]).encode()
+    ).hexdigest()[:16]
     lib = cache_dir("compiled") / f"{f.name()}-{key}.so"
     if not lib.exists():
         try:

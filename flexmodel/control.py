@@ -345,7 +345,7 @@ def _structured_solver(n: int, nj: int, m: int) -> ca.Function:
         "ipopt.sb": "yes",
         "show_eval_warnings": False,
     }
-    return ca.nlpsol("structured_lq", "ipopt", nlp, opts)
+    return ca.nlpsol("structured_lq", "ipopt", nlp, opts)  # type: ignore[arg-type]
 
 
 def _split(w: np.ndarray, nj: int, m: int):

@@ -103,10 +103,10 @@ def fig4(params: Flebot2Params | None = None, lines: list[Line] | None = None) -
         ax.annotate(
             name, (t2, t3), textcoords="offset points", xytext=(6, 4), fontsize=11, weight="bold"
         )
-    axis = [(a, b) for a in (0, 180) for b in (0, 180)]
-    for i, (a, b) in enumerate(axis):
-        for s2 in (a, -a) if a else (a,):
-            for s3 in (b, -b) if b else (b,):
+    axis = [(c2, c3) for c2 in (0, 180) for c3 in (0, 180)]
+    for i, (c2, c3) in enumerate(axis):
+        for s2 in (c2, -c2) if c2 else (c2,):
+            for s3 in (c3, -c3) if c3 else (c3,):
                 ax.plot(
                     s2,
                     s3,
@@ -115,7 +115,7 @@ def fig4(params: Flebot2Params | None = None, lines: list[Line] | None = None) -
                     mec="0.3",
                     ms=7,
                     label="arm on vertical axis (B = 0)"
-                    if i == 0 and s2 == a and s3 == b
+                    if i == 0 and s2 == c2 and s3 == c3
                     else None,
                 )
     ax.set_xlim(-180, 180)

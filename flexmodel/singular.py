@@ -393,7 +393,7 @@ def _roots_on_cut(
             y[0] = wrap(y[0])
             if y[0] <= -math.pi + MERGE_TOL:
                 y[0] = math.pi
-            if any(md == i + 1 and abs(wrap(r - y[0])) < MERGE_TOL for md, r, _ in found):
+            if any(md == i + 1 and abs(float(wrap(r - y[0]))) < MERGE_TOL for md, r, _ in found):
                 continue
             found.append((i + 1, float(y[0]), y))
     found.sort(key=lambda r: (r[0], r[1]))
@@ -481,12 +481,12 @@ def densify(
     if not np.all(np.abs(F).max(axis=1) <= 1e-8 * (1.0 + np.abs(X).max(axis=1))):
         raise RuntimeError("densification did not converge")
     # merge in order
-    pieces = []
+    pieces: list[np.ndarray] = []
     owner_arr = np.array(owner)
-    for i in range(len(arr) - 1):
-        pieces.append(arr[i : i + 1])
-        if k[i] > 1:
-            pieces.append(X[owner_arr == i])
+    for seg_i in range(len(arr) - 1):
+        pieces.append(arr[seg_i : seg_i + 1])
+        if k[seg_i] > 1:
+            pieces.append(X[owner_arr == seg_i])
     pieces.append(arr[-1:])
     return np.vstack(pieces)
 
@@ -509,7 +509,7 @@ def trace_curve(
     t = _tangent(sys, x0, p, None)
     x = x0.copy()
     h = step
-    travelled = 0.0
+    travelled: float = 0.0
     closed = False
     while len(pts) < max_points:
         xp = x + h * t
@@ -526,7 +526,7 @@ def trace_curve(
         t = _tangent_from(np.array(out[2]), t)
         x = sol
         pts.append(x.copy())
-        travelled += dist
+        travelled += float(dist)
         h = min(step, 2 * h)
         # closed on the torus: back at the start (mod 2 pi) after a real excursion
         d0 = np.abs(wrap(x[:2] - x0[:2]))

@@ -402,7 +402,7 @@ class SubspaceMap:
         if not self._in_branch(t3) or t3 in (0.0, math.pi):
             raise ConfigurationError(f"theta3 = {t3} rad is not on the branch {self.branch}")
         if any(
-            abs(wrap(c.theta3 - t3)) < 1e-12
+            abs(float(wrap(c.theta3 - t3))) < 1e-12
             for c in crossings((t2 - 1e-9, t3), (t2 + 1e-9, t3), self.params)
         ):
             return None
