@@ -174,9 +174,20 @@ def _lyapunov_function(n: int) -> ca.Function:
     return ca.Function("lyapunov", [Ac, W], [(P + P.T) / 2], ["Ac", "W"], ["P"])
 
 
-def lyapunov(Ac: np.ndarray, W: np.ndarray) -> np.ndarray:
-    """Solve ``Ac^T P + P Ac + W = 0`` (CasADi, Kronecker form)."""
-    return np.array(_lyapunov_function(Ac.shape[0])(Ac, W))
+def lyapunov(Ac: np.ndarray, W: np.ndarray, refine: int = 2) -> np.ndarray:
+    """Solve ``Ac^T P + P Ac + W = 0`` (CasADi, Kronecker form).
+
+    ``refine`` steps of iterative refinement: the residual of the current
+    solution is fed back as the right-hand side of a correction (the same
+    linear operator), which recovers digits lost to the conditioning of the
+    Kronecker system near a singular line (costs of 1e8 and more).
+    """
+    f = _lyapunov_function(Ac.shape[0])
+    P = np.array(f(Ac, W))
+    for _ in range(refine):
+        resid = Ac.T @ P + P @ Ac + W
+        P = P + np.array(f(Ac, resid))
+    return (P + P.T) / 2
 
 
 def stabilizability_measure(A: np.ndarray, B: np.ndarray) -> tuple[float, np.ndarray]:

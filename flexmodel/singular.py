@@ -37,12 +37,13 @@ import numpy as np
 
 from .compiled import BatchedFunction, batched
 from .controllability import sigma_function
-from .errors import ConfigurationError
+from .errors import ConfigurationError, FlexmodelError
 from .model import Subsystem, check_angle, subsystem
 from .params import PARAM_NAMES, Flebot2Params
 
 __all__ = [
     "RATIO_TOL",
+    "VerificationError",
     "FREQ_TOL",
     "SingularPoint",
     "Line",
@@ -64,10 +65,32 @@ RATIO_TOL = 1e-8
 FREQ_TOL = 1e-8
 #: Newton tolerance on the residual of the labelled system.
 NEWTON_TOL = 1e-13
+#: Accept a Newton solution when every equation's backward error
+#: |F_i| / sum_j |dF_i/dx_j| max(|x_j|, 1) is below this (scale-free: the
+#: eigenvalue may be 1e6 while the modal reaction is 1e-2).
+BACKWARD_TOL = 1e-10
+#: A configuration with ||M12|| below this times sqrt(|M11| |M22|) counts as
+#: the arm on the vertical axis (B = 0 to rounding): every mode is lost there
+#: and sigma_min/sigma_max of Gc, a ratio of vanishing numbers, is not tested.
+AXIS_REL_TOL = 1e-6
 #: Roots closer than this [rad] are the same root.
 MERGE_TOL = 1e-9
 
 TWO_PI = 2 * math.pi
+
+
+def backward_error(F: np.ndarray, J: np.ndarray, x: np.ndarray) -> float:
+    """max_i |F_i| / sum_j |J_ij| max(|x_j|, 1): the scale-free size of a residual.
+
+    (The floor 1 keeps the measure meaningful for unknowns near zero, such as
+    an angle at 0 rad.)
+    """
+    scale = np.abs(J) @ np.maximum(np.abs(x), 1.0) + 1e-300
+    return float(np.max(np.abs(F) / scale))
+
+
+class VerificationError(FlexmodelError):
+    """A root found by Newton failed the independent check of a singular point."""
 
 
 def wrap(x: np.ndarray | float) -> np.ndarray | float:
@@ -192,11 +215,13 @@ class CurveSystem:
         return batched(ca.Function("curve_FJ", [self._x, self._p], [out]))
 
     def converged(self, x: np.ndarray, p: np.ndarray) -> bool:
-        """Residual small relative to the size of the unknowns."""
+        """Backward error of every equation below :data:`BACKWARD_TOL`."""
         if not np.all(np.isfinite(x)):
             return False
-        res = np.abs(np.array(self.F(x, p))).max()
-        return bool(res <= 1e-8 * (1.0 + np.abs(x).max()))
+        return (
+            backward_error(np.array(self.F(x, p)).ravel(), np.array(self.J(x, p)), x)
+            <= BACKWARD_TOL
+        )
 
     def solve_cut(self, free: int, fixed_value: float, guess: np.ndarray, p: np.ndarray):
         """Newton on a cut; returns (y, ok) with y = (angle, rest...)."""
@@ -314,9 +339,10 @@ def verify_point(
 
     Raises
     ------
-    ValueError
-        If sigma_min/sigma_max >= RATIO_TOL (and B != 0) or no free frequency
-        equals the clamped frequency of ``mode``.
+    VerificationError
+        If sigma_min/sigma_max >= RATIO_TOL (and the arm is not on the
+        vertical axis, see :data:`AXIS_REL_TOL`) or no free frequency equals
+        the clamped frequency of ``mode``.
     """
     sub = subsystem(name)
     par = Flebot2Params() if params is None else params
@@ -326,17 +352,17 @@ def verify_point(
     # B = 0 (to rounding) where the whole arm lies on the vertical axis
     mats = sub.matrices(theta2, theta3, par)
     scale = np.sqrt(np.abs(mats["M11"]).max() * np.abs(mats["M22"]).max())
-    on_axis = bool(np.abs(mats["M12"]).max() <= 1e-12 * scale)
+    on_axis = bool(np.abs(mats["M12"]).max() <= AXIS_REL_TOL * scale)
     modes = sub.modes(theta2, theta3, par)
     w = modes.clamped_rad_s[mode - 1]
     close = np.min(np.abs(modes.free_rad_s - w)) / w
     if not on_axis and not ratio < RATIO_TOL:
-        raise ValueError(
+        raise VerificationError(
             f"mode {mode} at theta2={theta2!r}, theta3={theta3!r} rad: "
             f"sigma_min/sigma_max = {ratio:.3e} >= {RATIO_TOL:g}"
         )
     if not close <= FREQ_TOL:
-        raise ValueError(
+        raise VerificationError(
             f"mode {mode} at theta2={theta2!r}, theta3={theta3!r} rad: clamped "
             f"frequency {w} rad/s matches no free frequency (rel. gap {close:.3e})"
         )
@@ -477,8 +503,10 @@ def densify(
             [J, np.concatenate([D, np.zeros((len(X), n - 2))], axis=1)[:, None, :]], axis=1
         )
         X = X - np.linalg.solve(JJ, G[..., None])[..., 0]
-    F = f.rows(X, p)[:, : n - 1]
-    if not np.all(np.abs(F).max(axis=1) <= 1e-8 * (1.0 + np.abs(X).max(axis=1))):
+    out = f.rows(X, p)
+    F, J = out[:, : n - 1], out[:, n - 1 :].reshape(-1, n, n - 1).transpose(0, 2, 1)
+    scale = np.einsum("kij,kj->ki", np.abs(J), np.maximum(np.abs(X), 1.0)) + 1e-300
+    if not np.all(np.abs(F) / scale <= BACKWARD_TOL):
         raise RuntimeError("densification did not converge")
     # merge in order
     pieces: list[np.ndarray] = []
@@ -515,9 +543,10 @@ def trace_curve(
         xp = x + h * t
         out = sys.step(xp, t, p)
         sol = np.array(out[0]).ravel()
-        res = np.abs(np.array(out[1])).max()
         dist = np.linalg.norm(sol[:2] - x[:2])
-        ok = np.all(np.isfinite(sol)) and res <= 1e-8 * (1.0 + np.abs(sol).max())
+        ok = np.all(np.isfinite(sol)) and (
+            backward_error(np.array(out[1]).ravel(), np.array(out[2]), sol) <= BACKWARD_TOL
+        )
         if not ok or dist > 1.2 * h:
             h /= 2
             if h < step * 1e-4:

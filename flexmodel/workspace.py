@@ -39,7 +39,17 @@ import numpy as np
 from .errors import ConfigurationError
 from .model import check_angle, subsystem
 from .params import PARAM_NAMES, Flebot2Params
-from .singular import NEWTON_TOL, Line, _batch, _clamped_batch, carry_sign, singular_lines, wrap
+from .singular import (
+    BACKWARD_TOL,
+    NEWTON_TOL,
+    Line,
+    _batch,
+    _clamped_batch,
+    backward_error,
+    carry_sign,
+    singular_lines,
+    wrap,
+)
 from .util import cache_dir
 
 __all__ = [
@@ -136,7 +146,7 @@ class Crossing:
 
 @cache
 def _segment_solver(name: str) -> ca.Function:
-    """Newton on (s, lambda, phi) with theta = a + s (b - a)."""
+    """Newton on (s, lambda, phi) with theta = a + s (b - a); returns (y, F(y), dF/dy)."""
     sub = subsystem(name)
     m, nj = sub.n_elastic, sub.n_joints
     s, lam = ca.SX.sym("s"), ca.SX.sym("lam")
@@ -148,9 +158,16 @@ def _segment_solver(name: str) -> ca.Function:
     M, K = sub.M(theta, p), sub.K(theta, p)
     M12, M22, K22 = M[:nj, nj:], M[nj:, nj:], K[nj:, nj:]
     F = ca.vertcat((K22 - lam * M22) @ phi, M12 @ phi, ca.dot(phi, M22 @ phi) - 1)
-    G = ca.Function("G", [ca.vertcat(s, lam, phi), ca.vertcat(a, b, p)], [F])
+    y, par = ca.vertcat(s, lam, phi), ca.vertcat(a, b, p)
+    G = ca.Function("G", [y, par], [F])
     opts = {"abstol": NEWTON_TOL, "max_iter": 30, "error_on_fail": False}
-    return ca.rootfinder(f"segment_{name}", "newton", G, opts)
+    solver = ca.rootfinder(f"segment_{name}", "newton", G, opts)
+    # the solution with its residual and Jacobian, for the backward-error check
+    ym, pm = ca.MX.sym("y", y.shape[0]), ca.MX.sym("par", par.shape[0])
+    sol = solver(ym, pm)
+    FJ = ca.Function("FJ", [y, par], [F, ca.jacobian(F, y)])
+    Fs, Js = FJ(sol, pm)
+    return ca.Function(f"segment_step_{name}", [ym, pm], [sol, Fs, Js])
 
 
 def crossings(
@@ -205,8 +222,11 @@ def crossings(
         for c in cand:
             j = min(int(round(c / h)), n - 1)
             y0 = np.concatenate([[c, lam[j, i]], phi[j, :, i]])
-            y = np.array(solver(y0, par_vec)).ravel()
+            sol, Fy, Jy = solver(y0, par_vec)
+            y = np.array(sol).ravel()
             if not np.all(np.isfinite(y)) or abs(y[0] - c) > 2 * h:
+                continue
+            if backward_error(np.array(Fy).ravel(), np.array(Jy), y) > BACKWARD_TOL:
                 continue
             if not -1e-12 <= y[0] <= 1 + 1e-12:
                 continue

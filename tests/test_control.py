@@ -203,3 +203,11 @@ def test_low_damping_band_contains_point_a():
 def test_bad_law_rejected():
     with pytest.raises(flexmodel.ConfigurationError, match="law must be"):
         cl.closed_loop("horizontal", 0.1, 0.2, law="pid")
+
+
+def test_structured_cost_not_below_lqr_close_to_a_line():
+    """At 1e-3 deg from a line the costs are ~2e8; refined Lyapunov solves keep their order."""
+    t3 = np.radians(41.49247042566332)
+    A, B = ctl.design_plant("horizontal", -10 * DEG, t3)
+    full, st = ctl.lqr(A, B, W.Q, W.R), ctl.structured(A, B, W.Q, W.R, nj=1)
+    assert full.cost > 1e8 and st.cost >= full.cost

@@ -46,3 +46,18 @@ def test_paper_points_with_changed_parameters():
         par = flexmodel.Flebot2Params().with_values(values)
         for t2 in (-10.0, 13.0, 47.0):
             _compare(np.radians(t2), par)
+
+
+@pytest.mark.parametrize(
+    "theta2_deg, values",
+    [
+        (1e-7, {}),  # within 2e-9 rad of the vertical-axis configurations
+        (-3e-7, {}),
+        (179.9999999, {}),
+        (-62.46, {"l2": 0.1123, "EI2": 12.4, "GJ2": 14.51, "l3": 0.04708}),  # stiff, short links
+        (164.34, {"l2": 0.06292, "l3": 0.1086, "GJ2": 79.59, "Ia1": 0.0524}),
+    ],
+)
+def test_hard_cases_found_by_black_box_testing(theta2_deg, values):
+    """Cases where a loose residual test accepted a false root or rejected a true one."""
+    _compare(np.radians(theta2_deg), flexmodel.Flebot2Params().with_values(values))
