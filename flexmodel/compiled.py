@@ -200,12 +200,22 @@ def batched(f: ca.Function, compile: bool = True) -> BatchedFunction:
                 c = Path(tmp) / f"{f.name()}.c"
                 c.write_text(src)
                 so = Path(tmp) / "lib.so"
-                subprocess.run(
-                    [cc, *CFLAGS, str(c), "-o", str(so), "-lm"],
-                    check=True,
-                    capture_output=True,
-                    timeout=300,
-                )
+                try:
+                    subprocess.run(
+                        [cc, *CFLAGS, str(c), "-o", str(so), "-lm"],
+                        check=True,
+                        capture_output=True,
+                        timeout=300,
+                    )
+                except subprocess.CalledProcessError:
+                    # a compiler without OpenMP: the same code, single-threaded
+                    flags = [x for x in CFLAGS if x != "-fopenmp"]
+                    subprocess.run(
+                        [cc, *flags, str(c), "-o", str(so), "-lm"],
+                        check=True,
+                        capture_output=True,
+                        timeout=300,
+                    )
                 tmp_lib = lib.with_suffix(f".{os.getpid()}.tmp")
                 shutil.copyfile(so, tmp_lib)
                 os.replace(tmp_lib, lib)

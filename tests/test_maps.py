@@ -30,11 +30,29 @@ def test_compiled_sigma_matches_lapack_over_the_torus(name, rng):
     assert worst < 1e-10
 
 
+def _compiler_works() -> bool:
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    cc = compiled.compiler_available()
+    if cc is None:
+        return False
+    with tempfile.TemporaryDirectory() as tmp:
+        c = Path(tmp) / "t.c"
+        c.write_text("int f(void) { return 0; }\n")
+        flags = [x for x in compiled.CFLAGS if x != "-fopenmp"]
+        r = subprocess.run([cc, *flags, str(c), "-o", str(Path(tmp) / "t.so")], capture_output=True)
+        return r.returncode == 0
+
+
 def test_compiled_equals_fallback(rng):
     f = sigma_values_function("horizontal")
     fast, slow = compiled.batched(f), compiled.batched(f, compile=False)
-    if compiler := compiled.compiler_available():
-        assert fast.compiled, compiler
+    if _compiler_works():
+        assert fast.compiled  # a working compiler must be used
+    else:
+        assert not fast.compiled
     assert not slow.compiled
     T2, T3 = rng.uniform(-np.pi, np.pi, (2, 50, 3))
     p = random_params(rng).vector()
