@@ -576,9 +576,32 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Options whose value may start with "-" (negative angles such as -inf,
+#: pairs such as -10,41), which argparse would otherwise take for an option.
+_VALUE_OPTIONS = ("--theta2", "--theta3", "--from", "--to", "--set")
+
+
+def _join_values(argv: Sequence[str]) -> list[str]:
+    """Rewrite ``--theta2 -inf`` as ``--theta2=-inf`` (and likewise)."""
+    out: list[str] = []
+    it = iter(argv)
+    for tok in it:
+        if tok in _VALUE_OPTIONS:
+            nxt = next(it, None)
+            if nxt is None:
+                out.append(tok)
+            elif nxt.startswith("-") and not nxt.startswith("--"):
+                out.append(f"{tok}={nxt}")
+            else:
+                out += [tok, nxt]
+        else:
+            out.append(tok)
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_values(sys.argv[1:] if argv is None else argv))
     try:
         return int(args.func(args))
     except FlexmodelError as exc:

@@ -301,3 +301,10 @@ def test_reproduce_writes_everything(tmp_path, capsys):
     assert set(s["run_time_s"]) >= {"total", "tracing the singular lines"}
     assert "| the paper | reproduced |" in (out / "report.md").read_text()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging left
+
+
+def test_values_starting_with_a_minus_sign(capsys):
+    code, _, err = run(capsys, "modes", "--theta2", "-inf", "--theta3", "1")
+    assert code == 2 and "--theta2 must be finite [deg]" in err
+    code, out, _ = run(capsys, "crossings", "--from", "-10,41", "--to", "13,20", "--json")
+    assert code == 0 and json.loads(out)["from_deg"] == [-10.0, 41.0]
