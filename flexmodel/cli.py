@@ -51,6 +51,17 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def _add_angles(p: argparse.ArgumentParser, required: bool = True) -> None:
+    p.add_argument(
+        "--theta2", type=float, required=required, metavar="DEG",
+        help="shoulder angle from the vertical [deg]",
+    )  # fmt: skip
+    p.add_argument(
+        "--theta3", type=float, required=required, metavar="DEG",
+        help="elbow angle relative to link 2 [deg]",
+    )  # fmt: skip
+
+
 def _cmd_modes(args: argparse.Namespace) -> int:
     params = _params(args)
     t2 = check_angle("--theta2", args.theta2, "deg")
@@ -432,20 +443,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(joints locked) of a subsystem, ascending, in rad/s.",
     )
     p.add_argument("--subsystem", choices=SUBSYSTEM_NAMES, default="horizontal")
-    p.add_argument(
-        "--theta2",
-        type=float,
-        required=True,
-        metavar="DEG",
-        help="shoulder angle from the vertical [deg]",
-    )
-    p.add_argument(
-        "--theta3",
-        type=float,
-        required=True,
-        metavar="DEG",
-        help="elbow angle relative to link 2 [deg]",
-    )
+    _add_angles(p)
     _add_common(p)
     p.set_defaults(func=_cmd_modes)
 
@@ -481,8 +479,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="ID of the region of the elbow branch, separated by the singular lines, "
         "that contains the configuration (null on a line).",
     )
-    p.add_argument("--theta2", type=float, required=True, metavar="DEG")
-    p.add_argument("--theta3", type=float, required=True, metavar="DEG")
+    _add_angles(p)
     _add_common(p)
     p.set_defaults(func=_cmd_subspace)
 
@@ -539,8 +536,7 @@ def build_parser() -> argparse.ArgumentParser:
         "state) and report the closed-loop poles, the per-mode poles and the gain.",
     )
     p.add_argument("--subsystem", choices=SUBSYSTEM_NAMES, default="horizontal")
-    p.add_argument("--theta2", type=float, required=True, metavar="DEG")
-    p.add_argument("--theta3", type=float, required=True, metavar="DEG")
+    _add_angles(p)
     p.add_argument("--law", choices=closedloop.LAWS, default="lqr")
     _add_common(p)
     p.set_defaults(func=_cmd_poles)
@@ -551,8 +547,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Step the theta1 reference from 0 to 10 deg and integrate the closed loop.",
     )
     p.add_argument("--point", choices=sorted(POINTS), help="the paper's point A or B")
-    p.add_argument("--theta2", type=float, metavar="DEG")
-    p.add_argument("--theta3", type=float, metavar="DEG")
+    _add_angles(p, required=False)
     p.add_argument("--law", choices=closedloop.LAWS, default="structured")
     p.add_argument("--duration", type=float, default=6.0, metavar="S", help="simulated time [s]")
     p.add_argument("--plot", metavar="FILE", help="write a plot of theta1 and the deflections")
