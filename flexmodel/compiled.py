@@ -35,27 +35,6 @@ __all__ = ["BatchedFunction", "batched", "compiler_available"]
 
 CFLAGS = ("-O3", "-fPIC", "-shared", "-fopenmp", "-ffp-contract=off")
 
-_DRIVER = r"""
-/* batch driver over configurations: f(theta = [0, t2[i], t3[i]], p) */
-int {name}_rows(const double* x, const double* p, double* out, long n, int nthreads);
-
-int {name}_batch(const double* t2, const double* t3, const double* p,
-                 double* out, long n, int nthreads) {{
-    int err;
-    long i;
-    double* x = (double*) malloc(3 * (size_t) n * sizeof(double));
-    if (!x) return 1;
-    for (i = 0; i < n; ++i) {{
-        x[3 * i] = 0.0;
-        x[3 * i + 1] = t2[i];
-        x[3 * i + 2] = t3[i];
-    }}
-    err = {name}_rows(x, p, out, n, nthreads);
-    free(x);
-    return err;
-}}
-"""
-
 _DRIVER_ROWS = r"""
 #include <stdlib.h>
 #ifdef _OPENMP
@@ -136,28 +115,14 @@ class BatchedFunction:
         return np.array(F(xs.T, np.repeat(pv[:, None], n, axis=1))).T
 
     def __call__(self, theta2: np.ndarray, theta3: np.ndarray, p: np.ndarray, threads: int = 0):
-        """Outputs, shape ``theta2.shape + (nout,)``; angles in rad, ``p`` the parameter vector."""
-        t2 = np.ascontiguousarray(theta2, dtype=np.float64)
-        t3 = np.ascontiguousarray(np.broadcast_to(theta3, t2.shape), dtype=np.float64)
-        pv = np.ascontiguousarray(p, dtype=np.float64)
-        n = t2.size
-        out = np.empty(t2.shape + (self.nout,), dtype=np.float64)
-        if n == 0:
-            return out
-        if self._lib is not None:
-            fn = getattr(self._lib, f"{self.function.name()}_batch")
-            dp = ctypes.POINTER(ctypes.c_double)
-            err = fn(
-                t2.ctypes.data_as(dp), t3.ctypes.data_as(dp), pv.ctypes.data_as(dp),
-                out.ctypes.data_as(dp), ctypes.c_long(n), ctypes.c_int(threads),
-            )  # fmt: skip
-            if err:
-                raise RuntimeError(f"{self.function.name()}: evaluation error in compiled code")
-            return out
-        th = np.vstack([np.zeros(n), t2.ravel(), t3.ravel()])
-        F = self.function.map(n, "thread", max(threads, os.cpu_count() or 1))
-        res = np.array(F(th, np.repeat(pv[:, None], n, axis=1)))
-        return res.T.reshape(out.shape)
+        """Outputs, shape ``theta2.shape + (nout,)``; angles in rad, ``p`` the parameter vector.
+
+        For Functions of ``theta = [theta1, theta2, theta3]`` (theta1 = 0).
+        """
+        t2 = np.asarray(theta2, dtype=np.float64)
+        t3 = np.broadcast_to(np.asarray(theta3, dtype=np.float64), t2.shape)
+        x = np.stack([np.zeros(t2.size), t2.ravel(), t3.ravel()], axis=1)
+        return self.rows(x, p, threads).reshape(t2.shape + (self.nout,))
 
 
 def _generate(f: ca.Function, folder: Path) -> str:
@@ -169,12 +134,11 @@ def _generate(f: ca.Function, folder: Path) -> str:
     cg.add(f)
     cg.generate(str(folder) + os.sep)
     src = (folder / f"{name}.c").read_text()
-    driver = _DRIVER.format(name=name)
     rows = _DRIVER_ROWS.format(
         name=name, sz_iw=f.sz_iw(), sz_w=f.sz_w(), sz_arg=f.sz_arg(), sz_res=f.sz_res(),
         nout=f.nnz_out(0), k=f.nnz_in(0),
     )  # fmt: skip
-    return src + rows + (driver if f.nnz_in(0) == 3 else "")
+    return src + rows
 
 
 def batched(f: ca.Function, compile: bool = True) -> BatchedFunction:
@@ -225,7 +189,5 @@ def batched(f: ca.Function, compile: bool = True) -> BatchedFunction:
         handle = ctypes.CDLL(str(lib))
     except OSError:
         return BatchedFunction(f, nout, None, None)
-    for suffix in ("_batch", "_rows"):
-        if hasattr(handle, f"{f.name()}{suffix}"):
-            getattr(handle, f"{f.name()}{suffix}").restype = ctypes.c_int
+    getattr(handle, f"{f.name()}_rows").restype = ctypes.c_int
     return BatchedFunction(f, nout, lib, handle)
