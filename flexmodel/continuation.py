@@ -5,7 +5,8 @@ angles and further unknowns, one equation fewer than unknowns, so that its
 regular solution set is a curve.  :func:`trace_curve` follows it by
 pseudo-arclength continuation with the arclength hyperplane in the angle
 plane, on the torus with wrap-around, so turning points in either angle and
-closed curves are followed; :func:`densify` inserts points by batched Newton.
+closed curves are followed; :func:`project` moves many points onto the
+curve at once by batched Newton, and :func:`densify` inserts points with it.
 Nothing here knows what the curve means (the singular lines are one
 instance, a synthetic circle in the tests another).
 """
@@ -28,6 +29,7 @@ __all__ = [
     "wrap",
     "CurveSystem",
     "trace_curve",
+    "project",
     "densify",
 ]
 
@@ -133,54 +135,76 @@ def _tangent_from(J: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
     return t
 
 
+def project(
+    sys: CurveSystem,
+    X0: np.ndarray,
+    D: np.ndarray,
+    p: np.ndarray,
+    iterations: int = 8,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Project points onto the curve by batched Newton, each in its own hyperplane.
+
+    Point ``k`` solves ``F(x) = 0`` with ``D[k] . (x[:2] - X0[k, :2]) = 0``
+    (``D`` unit directions in the angle plane: the point moves normal to
+    ``D[k]``), starting from ``X0[k]``; compiled residuals and Jacobians for
+    all points at once.  Newton stops when no point moves by more than
+    1e-14 (relative) or after ``iterations`` steps.  Returns the points and a
+    mask of those whose backward error is below :data:`BACKWARD_TOL`.
+    """
+    X = np.array(X0, dtype=float)
+    n = X.shape[1]
+    f = sys.residual_rows
+    row = np.concatenate([D, np.zeros((len(X), n - 2))], axis=1)[:, None, :]
+
+    def evaluate(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        out = f.rows(X, p)
+        return out[:, : n - 1], out[:, n - 1 :].reshape(-1, n, n - 1).transpose(0, 2, 1)
+
+    for _ in range(iterations):
+        F, J = evaluate(X)
+        G = np.concatenate([F, np.einsum("ij,ij->i", D, X[:, :2] - X0[:, :2])[:, None]], axis=1)
+        with np.errstate(all="ignore"):
+            try:
+                dX = np.linalg.solve(np.concatenate([J, row], axis=1), G[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                dX = np.full_like(X, np.nan)
+        X = X - dX
+        if not np.all(np.abs(dX) <= 1e-14 * np.maximum(np.abs(X), 1.0)):
+            continue
+        break
+    F, J = evaluate(X)
+    scale = np.einsum("kij,kj->ki", np.abs(J), np.maximum(np.abs(X), 1.0)) + 1e-300
+    with np.errstate(invalid="ignore"):
+        ok = np.all(np.abs(F) / scale <= BACKWARD_TOL, axis=1) & np.all(np.isfinite(X), axis=1)
+    return X, ok
+
+
 def densify(
     sys: CurveSystem, arr: np.ndarray, p: np.ndarray, step: float, iterations: int = 8
 ) -> np.ndarray:
     """Insert points so that consecutive ones are at most ``step`` apart (angles).
 
     Each inserted point starts on the chord between two traced points and is
-    projected onto the curve by batched Newton on ``F(x) = 0`` with the
-    chord-normal hyperplane through its start (compiled residuals and
-    Jacobians for all points at once).  Raises if a point does not converge.
+    projected onto the curve (:func:`project`) in the chord-normal
+    hyperplane through its start.  Raises if a point does not converge.
     """
     seg = np.hypot(*(np.diff(arr[:, :2], axis=0).T))
     k = np.maximum(1, np.ceil(seg / step).astype(int))
     if np.all(k == 1):
         return arr
-    starts, dirs, owner = [], [], []
-    for i in np.flatnonzero(k > 1):
-        a, b = arr[i], arr[i + 1]
-        for j in range(1, k[i]):
-            starts.append(a + (b - a) * (j / k[i]))
-            dirs.append((b - a)[:2] / seg[i])
-            owner.append(i)
-    X0 = np.array(starts)
-    X = X0.copy()
-    D = np.array(dirs)
-    n = X.shape[1]
-    f = sys.residual_rows
-    for _ in range(iterations):
-        out = f.rows(X, p)
-        F, J = out[:, : n - 1], out[:, n - 1 :].reshape(-1, n, n - 1).transpose(0, 2, 1)
-        G = np.concatenate([F, np.einsum("ij,ij->i", D, X[:, :2] - X0[:, :2])[:, None]], axis=1)
-        JJ = np.concatenate(
-            [J, np.concatenate([D, np.zeros((len(X), n - 2))], axis=1)[:, None, :]], axis=1
-        )
-        X = X - np.linalg.solve(JJ, G[..., None])[..., 0]
-    out = f.rows(X, p)
-    F, J = out[:, : n - 1], out[:, n - 1 :].reshape(-1, n, n - 1).transpose(0, 2, 1)
-    scale = np.einsum("kij,kj->ki", np.abs(J), np.maximum(np.abs(X), 1.0)) + 1e-300
-    if not np.all(np.abs(F) / scale <= BACKWARD_TOL):
+    owner = np.repeat(np.arange(len(seg)), k - 1)  # the segment of each inserted point
+    first = np.cumsum(k - 1) - (k - 1)  # where each segment's inserted points begin
+    j = np.arange(len(owner)) - first[owner] + 1  # 1 .. k - 1 within the segment
+    frac = j / k[owner]
+    a, b = arr[owner], arr[owner + 1]
+    starts = a + (b - a) * frac[:, None]
+    dirs = (b - a)[:, :2] / seg[owner][:, None]
+    X, ok = project(sys, starts, dirs, p, iterations)
+    if not np.all(ok):
         raise NumericalError("densification did not converge")
-    # merge in order
-    pieces: list[np.ndarray] = []
-    owner_arr = np.array(owner)
-    for seg_i in range(len(arr) - 1):
-        pieces.append(arr[seg_i : seg_i + 1])
-        if k[seg_i] > 1:
-            pieces.append(X[owner_arr == seg_i])
-    pieces.append(arr[-1:])
-    return np.vstack(pieces)
+    # merge in order: a traced point i sorts at i, an inserted one at owner + frac
+    key = np.concatenate([np.arange(len(arr), dtype=float), owner + frac])
+    return np.concatenate([arr, X])[np.argsort(key, kind="stable")]
 
 
 def _tangent(sys: CurveSystem, x: np.ndarray, p: np.ndarray, prev: np.ndarray | None) -> np.ndarray:

@@ -8,7 +8,7 @@ stored unwrapped; :meth:`Line.pieces` splits it at the +-pi seams.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -26,7 +26,10 @@ class Line:
     ``theta2``, ``theta3`` hold the plane's first and second angles (named
     ``names``; for FLEBOT II theta2 and theta3), continuous (not wrapped); ``closed`` says the
     curve returned to its start on the torus.  :meth:`pieces` splits it at
-    the +-pi seams for display.
+    the +-pi seams for display.  ``unknowns``, where the tracer provides it,
+    holds every unknown of the traced system at each point (rows ``(a, b,
+    lam, phi...)`` of the labelled system), from which a nearby parameter set
+    can continue the line.
     """
 
     mode: int
@@ -34,6 +37,7 @@ class Line:
     theta3: np.ndarray  # the plane's second angle, b
     closed: bool
     names: tuple[str, str] = ("theta2", "theta3")
+    unknowns: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     def pieces(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """The polyline wrapped to (-pi, pi]^2, split where it crosses a seam.

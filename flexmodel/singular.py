@@ -38,7 +38,7 @@ import numpy as np
 
 from .continuation import CurveSystem, densify, trace_curve, wrap
 from .controllability import sigma_function, sigma_grid
-from .errors import ConfigurationError, FlexmodelError
+from .errors import ConfigurationError, FlexmodelError, NumericalError
 from .lines import Line
 from .model import Config, Plane, Subsystem, check_angle
 from .params import Parameters
@@ -363,8 +363,13 @@ def _singular_lines(
         if any(ln.mode == mode and _near_polyline(x0[:2], ln, 3 * trace_step) for ln in lines):
             continue
         arr, closed = trace_curve(sys, x0, p, trace_step, max_points)
-        arr = densify(sys, arr, p, step)
-        lines.append(Line(mode, arr[:, 0], arr[:, 1], closed, names))
+        try:
+            arr = densify(sys, arr, p, step)
+        except NumericalError:
+            # a sharp turn between two traced points (near a reconnection of
+            # the lines): trace again with the fine step, nothing to insert
+            arr, closed = trace_curve(sys, x0, p, step, max_points)
+        lines.append(Line(mode, arr[:, 0], arr[:, 1], closed, names, arr))
     lines.sort(key=lambda ln: (ln.mode, float(wrap(ln.theta2[0]))))
     return tuple(lines)
 

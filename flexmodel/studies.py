@@ -6,20 +6,22 @@ given configurations, traces every singular line, and reports the distance
 and that line's mode, the number of controllable subspaces per elbow branch
 and the smallest sigma_min/sigma_max of Gc on a grid.
 
-* **Warm starts.** The grid is cut into chunks (rows of the first varied
-  parameter); within a chunk, each set starts its continuation from the lines
-  of the set before: one point of each previous line is corrected by Newton
-  at the new parameters and traced afresh.  Where the lines reconnect (a
-  different number of lines, a failed correction, or a cut whose roots do
-  not match the warm lines' crossings) the set falls back to a cold start.
-  The chunks are the same serial or distributed, so the results are
-  identical (and a test checks it).
+* **Warm starts.** The grid is walked in boustrophedon order (neighbouring
+  sets differ in one parameter by one grid step) and cut into chunks of
+  :func:`chunk_size_for` sets; within a chunk, each set starts from the lines of
+  the set before: each line is projected onto the new curve as a whole by
+  one batched Newton along its normals, or, where that fails, traced afresh
+  from one corrected point.  Where the lines reconnect (a failed correction,
+  a changed mode, or a check cut whose roots do not match the warm lines'
+  crossings) the set falls back to a cold start.  The chunks are the same
+  serial or distributed, so the results are identical (and a test checks
+  it).
 * **Engine.** Dask (``dask.distributed``, the ``sweep`` extra): an embedded
   ``LocalCluster`` on this machine's cores, or an existing cluster at
   ``scheduler``; without Dask the sweep runs serially and says so.
 * **Subspace counts** are counted on the middle row of each branch (the
   second angle at -+90 deg, the first angle around the circle): the number of
-  line crossings there, 1 if none.  Exact when every line crosses the branch
+  crossings of the traced lines with it, 1 if none.  Exact when every line crosses the branch
   strip from edge to edge, as FLEBOT II's do (a line closed inside a strip
   would not be counted); the nominal counts equal the union-find labelling of
   :class:`flexmodel.workspace.SubspaceMap`.
@@ -40,15 +42,13 @@ from typing import Any
 
 import numpy as np
 
-from .continuation import densify, trace_curve, wrap
-from .controllability import sigma_grid
+from .continuation import densify, project, trace_curve, wrap
 from .errors import ConfigurationError, NumericalError
 from .lines import Line, nearest_point
 from .model import Model, load_model
 from .singular import labelled_system, roots_on_cut, singular_lines
-from .workspace import crossings
 
-__all__ = ["SweepResult", "sweep", "parse_vary", "warm_lines"]
+__all__ = ["SweepResult", "sweep", "parse_vary", "warm_lines", "snake_order"]
 
 
 def parse_vary(items: Sequence[str], model: Model) -> dict[str, tuple[float, float, int]]:
@@ -81,15 +81,95 @@ def parse_vary(items: Sequence[str], model: Model) -> dict[str, tuple[float, flo
     return out
 
 
-def _lines_key(lines: Sequence[Line]) -> tuple[int, ...]:
-    return tuple(sorted(ln.mode for ln in lines))
+def _subsample(X: np.ndarray, spacing: float) -> np.ndarray:
+    """Indices of rows of ``X`` about ``spacing`` apart in the angles (first and last kept)."""
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(X[:, :2], axis=0).T))])
+    cell = np.floor(s / spacing)
+    idx = np.flatnonzero(np.diff(cell, prepend=-1.0) > 0)
+    if idx[-1] != len(X) - 1:
+        idx = np.append(idx, len(X) - 1)
+    return idx
+
+
+def _project_line(sys_, ln: Line, p: np.ndarray, spacing: float, step: float):  # type: ignore[no-untyped-def]
+    """Move a closed line of a nearby parameter set onto the curve at ``p`` (or None).
+
+    Points about ``spacing`` apart are projected by one batched Newton,
+    each along the old line's normal; the result is accepted only if every
+    point converged, moved less than 3 deg, and the polyline kept its order
+    and closure; it is then densified to ``step``.
+    """
+    X = ln.unknowns
+    if X is None or not ln.closed or len(X) < 8:
+        return None
+    Xs = X[_subsample(X, spacing)]
+    if len(Xs) < 6:
+        return None
+    A = Xs[:, :2]
+    D = np.empty_like(A)
+    D[1:-1] = A[2:] - A[:-2]
+    D[0] = D[-1] = A[1] - A[-2] + (A[-1] - A[0])  # the point before the start is A[-2] - shift
+    D /= np.linalg.norm(D, axis=1)[:, None]
+    Y, ok = project(sys_, Xs, D, p)
+    if not np.all(ok):
+        return None
+    moved = np.hypot(*(Y[:, :2] - A).T)
+    if moved.max() > math.radians(3.0):
+        return None
+    dY, dA = np.diff(Y[:, :2], axis=0), np.diff(A, axis=0)
+    if np.any(np.einsum("ij,ij->i", dY, dA) <= 0) or np.hypot(*dY.T).max() > 2.5 * spacing:
+        return None
+    shift = A[-1] - A[0]
+    if np.max(np.abs(Y[-1, :2] - Y[0, :2] - shift)) > 1e-8:
+        return None
+    Y[-1] = Y[0]
+    Y[-1, :2] += shift
+    try:
+        return densify(sys_, Y, p, step)
+    except NumericalError:
+        return None
+
+
+def _retrace_line(sys_, sub, ln: Line, params, plane, p, trace_step, step):  # type: ignore[no-untyped-def]
+    """Trace a line afresh from one point of a nearby parameter set's line (or None)."""
+    a0, b0 = float(ln.theta2[0]), float(ln.theta3[0])
+    mo = sub.modes(plane.theta(a0, b0), params)
+    i = ln.mode - 1
+    lam_phi = np.concatenate([[mo.clamped_rad_s[i] ** 2], mo.clamped_shapes[:, i]])
+    x0 = None
+    # correct on the cut of fixed b (free a) first, then on the cut of fixed a
+    for free, fixed, start in ((0, b0, a0), (1, a0, b0)):
+        y, ok = sys_.solve_cut(free, fixed, np.concatenate([[start], lam_phi]), p)
+        if ok and abs(float(wrap(y[0] - start))) < math.radians(5):
+            x0 = sys_.full(free, fixed, y)
+            break
+    if x0 is None:
+        return None
+    try:
+        arr, closed = trace_curve(sys_, x0, p, trace_step, 100_000)
+        arr = densify(sys_, arr, p, step)
+    except NumericalError:
+        return None
+    if not closed:
+        return None
+    return arr
+
+
+#: The check cuts of a warm start (one of each kind, off the cold start's cuts).
+CHECK_CUTS = ((0, -math.pi + math.pi / 6 + 0.1234), (1, math.pi / 3 - 0.0567))
 
 
 def warm_lines(sub, params, previous: Sequence[Line], plane=None, step_deg: float = 0.2):  # type: ignore[no-untyped-def]
     """Trace the lines at ``params`` from the lines of a nearby parameter set.
 
-    Returns the new lines, or None when a warm start is not trustworthy (a
-    correction failed, the lines changed in number, or a check cut disagrees).
+    Each previous line is first projected onto the new curve as a whole (one
+    batched Newton along its normals, :func:`flexmodel.continuation.project`);
+    where that is not trustworthy it is traced afresh from one corrected
+    point.  Returns the new lines, or None when a warm start is not
+    trustworthy: a line could not be followed, its mode changed, or a check
+    cut of each kind (fixed second angle, fixed first angle) has roots where
+    the new lines do not cross it -- the lines reconnected or a new one
+    appeared.  The caller then starts cold.
     """
     plane = sub.model.plane() if plane is None else plane
     sys_ = labelled_system(sub, plane)
@@ -98,40 +178,41 @@ def warm_lines(sub, params, previous: Sequence[Line], plane=None, step_deg: floa
     trace_step = max(step, math.radians(1.5))
     out: list[Line] = []
     for ln in previous:
-        a0, b0 = float(ln.theta2[0]), float(ln.theta3[0])
-        th = plane.theta(a0, b0)
-        mo = sub.modes(th, params)
-        i = ln.mode - 1
-        lam_phi = np.concatenate([[mo.clamped_rad_s[i] ** 2], mo.clamped_shapes[:, i]])
-        x0 = None
-        # correct on the cut of fixed b (free a) first, then on the cut of fixed a
-        for free, fixed, start in ((0, b0, a0), (1, a0, b0)):
-            y, ok = sys_.solve_cut(free, fixed, np.concatenate([[start], lam_phi]), p)
-            if ok and abs(float(wrap(y[0] - start))) < math.radians(5):
-                x0 = sys_.full(free, fixed, y)
-                break
-        if x0 is None:
+        arr = _project_line(sys_, ln, p, trace_step, step)
+        if arr is None:
+            arr = _retrace_line(sys_, sub, ln, params, plane, p, trace_step, step)
+        if arr is None:
             return None
-        try:
-            arr, closed = trace_curve(sys_, x0, p, trace_step, 100_000)
-            arr = densify(sys_, arr, p, step)
-        except NumericalError:
+        # the labelled eigenvalue is still the line's mode
+        mo = sub.modes(plane.theta(arr[0, 0], arr[0, 1]), params)
+        if abs(mo.clamped_rad_s[ln.mode - 1] ** 2 - arr[0, 2]) > 1e-8 * arr[0, 2]:
             return None
-        out.append(Line(ln.mode, arr[:, 0], arr[:, 1], closed, ln.names))
-    # a check cut of fixed b: its roots must be where the warm lines cross it
-    cut = -math.pi + math.pi / 6 + 0.1234
-    roots = roots_on_cut(sub, plane, 0, cut, p, 721)
-    expected = sum(_crossings_of(ln, cut) for ln in out)
-    if len(roots) != expected:
-        return None
+        out.append(Line(ln.mode, arr[:, 0], arr[:, 1], True, ln.names, arr))
+    for free, cut in CHECK_CUTS:
+        roots = roots_on_cut(sub, plane, free, cut, p, 721)
+        axis = 1 - free  # the fixed angle
+        if len(roots) != sum(_crossings_of(ln, cut, axis) for ln in out):
+            return None
+    out.sort(key=lambda ln: (ln.mode, float(wrap(ln.theta2[0]))))
     return out
 
 
-def _crossings_of(line: Line, b: float) -> int:
-    """How many times a polyline crosses the cut of constant second angle ``b`` (mod 2 pi)."""
-    d = np.asarray(wrap(line.theta3 - b))
+def _crossings_of(line: Line, value: float, axis: int = 1) -> int:
+    """How many times a polyline crosses the cut where angle ``axis`` is ``value`` (mod 2 pi)."""
+    d = np.asarray(wrap((line.theta3 if axis == 1 else line.theta2) - value))
     s = np.sign(d)
     return int(np.sum((s[:-1] * s[1:] < 0) & (np.abs(np.diff(d)) < math.pi)))
+
+
+def snake_order(shape: Sequence[int]) -> list[tuple[int, ...]]:
+    """Grid indices in boustrophedon order: consecutive ones differ by one step of one axis."""
+    if len(shape) == 1:
+        return [(i,) for i in range(shape[0])]
+    inner = snake_order(shape[1:])
+    out: list[tuple[int, ...]] = []
+    for i in range(shape[0]):
+        out += [(i, *t) for t in (inner if i % 2 == 0 else inner[::-1])]
+    return out
 
 
 @dataclass
@@ -153,32 +234,35 @@ def _evaluate_chunk(
     sets: list[tuple[int, dict[str, float]]],
     at: list[tuple[float, float]],
     warm: bool,
+    step_deg: float = 0.2,
 ) -> list[tuple[int, dict[str, Any], list[Line], bool]]:
+    from .maps import sigma as sigma_map
+
     model = load_model(model_ref)
     sub = model.subsystem(sub_name)
     plane = model.plane()
+    g = np.linspace(-math.pi, math.pi, 61)
+    G2, G3 = np.meshgrid(g, g, indexing="ij")
     out = []
     previous: list[Line] | None = None
     for idx, values in sets:
         par = model.Params().with_values(values)
         lines = None
         if warm and previous is not None:
-            lines = warm_lines(sub, par, previous, plane)
+            lines = warm_lines(sub, par, previous, plane, step_deg)
         was_warm = lines is not None
         if lines is None:
-            lines = singular_lines(sub, par, plane=plane)
+            lines = singular_lines(sub, par, step_deg=step_deg, plane=plane)
         previous = lines
         row: dict[str, Any] = {"index": idx, **values}
-        counts = {}
-        for bname, b in (
-            (f"{plane.vary[1]}_negative", -math.pi / 2),
-            (f"{plane.vary[1]}_positive", math.pi / 2),
-        ):
-            n = len(crossings(sub, (-math.pi, b), (math.pi, b), par, math.radians(0.5), plane))
-            counts[f"subspaces_{bname}"] = max(n, 1)
-        g = np.linspace(-math.pi, math.pi, 61)
-        A, B = np.meshgrid(g, g, indexing="ij")
-        ratio = float(np.nanmin(sigma_grid(sub, A, B, par, plane)["ratio"]))
+        # subspaces per branch: the line crossings of its middle row, 1 if none
+        counts = {
+            f"subspaces_{plane.vary[1]}_{side}": max(1, sum(_crossings_of(ln, b) for ln in lines))
+            for side, b in (("negative", -math.pi / 2), ("positive", math.pi / 2))
+        }
+        sv = sigma_map(sub, G2, G3, par, plane=plane)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = float(np.nanmin(np.where(sv[..., 0] > 0, sv[..., -1] / sv[..., 0], np.nan)))
         per_at = []
         for a_deg, b_deg in at:
             a, b = math.radians(a_deg), math.radians(b_deg)
@@ -199,6 +283,19 @@ def _evaluate_chunk(
     return out
 
 
+#: Largest number of parameter sets per chunk of a sweep (one cold start each).
+CHUNK_SIZE = 100
+
+
+def chunk_size_for(n_sets: int) -> int:
+    """Sets per chunk: at most :data:`CHUNK_SIZE`, else about eight chunks.
+
+    A function of the grid's size only, so that the chunks -- and the
+    results -- are the same serial or distributed, on any number of workers.
+    """
+    return max(1, min(CHUNK_SIZE, max(10, math.ceil(n_sets / 8))))
+
+
 def sweep(
     model: Model,
     vary: Mapping[str, tuple[float, float, int]],
@@ -209,27 +306,41 @@ def sweep(
     warm: bool = True,
     distributed: bool = True,
     progress: bool = True,
+    chunk_size: int | None = None,
+    step_deg: float = 0.2,
 ) -> SweepResult:
     """Evaluate every parameter set of the grid ``vary`` (see the module docstring).
 
     ``at``: configurations (the plane's two angles) [deg].  ``scheduler``:
     the address of an existing Dask scheduler (``tcp://HOST:PORT``); else a
     ``LocalCluster`` with ``workers`` processes (default: the cores), or
-    serial when ``distributed`` is False or Dask is not installed.
+    serial when ``distributed`` is False or Dask is not installed.  The grid
+    is walked in boustrophedon order (:func:`snake_order`) and cut into
+    chunks of ``chunk_size`` consecutive sets (default
+    :func:`chunk_size_for`); ``step_deg`` is the largest
+    spacing of the traced lines' points [deg].
     """
     if len(model.configuration) != 2:
         raise ConfigurationError(
             "a sweep needs a model whose configuration is a plane of two angles"
         )
+    if chunk_size is not None and chunk_size < 1:
+        raise ConfigurationError(f"chunk_size must be >= 1, got {chunk_size}")
+    if not 0 < step_deg <= 2:
+        raise ConfigurationError(f"step_deg must be in (0, 2] deg, got {step_deg}")
     sub_name = subsystem or next(
         n for n in model.subsystem_names if model.subsystem(n).n_joints == 1
     )
     names = tuple(vary)
     axes = [np.linspace(lo, hi, n) for lo, hi, n in vary.values()]
-    grid = list(itertools.product(*axes))
-    sets = [(i, {nm: float(v) for nm, v in zip(names, vals)}) for i, vals in enumerate(grid)]
-    n_last = len(axes[-1])
-    chunks = [sets[k : k + n_last] for k in range(0, len(sets), n_last)]
+    shape = [len(ax) for ax in axes]
+    order = snake_order(shape)
+    flat = {t: i for i, t in enumerate(itertools.product(*(range(n) for n in shape)))}
+    sets = [
+        (flat[t], {nm: float(axes[k][t[k]]) for k, nm in enumerate(names)}) for t in order
+    ]
+    size = chunk_size_for(len(sets)) if chunk_size is None else chunk_size
+    chunks = [sets[k : k + size] for k in range(0, len(sets), size)]
     model_ref = model.origin.replace("shipped:", "")
     res = SweepResult(names)
     t0 = time.perf_counter()
@@ -251,26 +362,24 @@ def sweep(
                                        dashboard_address=None)  # fmt: skip
                 client = Client(cluster)
                 res.engine = f"dask LocalCluster({nw} workers)"
+    bar = _Progress(len(sets), progress)
     try:
         if client is not None:
             futures = [client.submit(_evaluate_chunk, model_ref, sub_name, ch, list(at), warm,
-                                     pure=False) for ch in chunks]  # fmt: skip
+                                     step_deg, pure=False) for ch in chunks]  # fmt: skip
             from dask.distributed import as_completed
 
-            done = 0
             for fut in as_completed(futures):
-                results += fut.result()
-                done += 1
-                if progress:
-                    print(f"\rsweep: {done}/{len(chunks)} chunks", end="", file=sys.stderr)
+                part = fut.result()
+                results += part
+                bar.update(len(part))
         else:
-            for k, ch in enumerate(chunks):
-                results += _evaluate_chunk(model_ref, sub_name, ch, list(at), warm)
-                if progress:
-                    print(f"\rsweep: {k + 1}/{len(chunks)} chunks", end="", file=sys.stderr)
-        if progress:
-            print(file=sys.stderr)
+            for ch in chunks:
+                part = _evaluate_chunk(model_ref, sub_name, ch, list(at), warm, step_deg)
+                results += part
+                bar.update(len(part))
     finally:
+        bar.close()
         if client is not None:
             cl = client.cluster
             client.close()
@@ -284,6 +393,29 @@ def sweep(
         res.cold_starts += int(not was_warm)
     res.seconds = time.perf_counter() - t0
     return res
+
+
+class _Progress:
+    """A one-line progress bar on stderr: sets done, rate, time left."""
+
+    def __init__(self, total: int, show: bool) -> None:
+        self.total, self.done, self.show = total, 0, show
+        self.t0 = time.perf_counter()
+
+    def update(self, n: int) -> None:
+        self.done += n
+        if not self.show:
+            return
+        el = time.perf_counter() - self.t0
+        left = el / self.done * (self.total - self.done) if self.done else math.nan
+        width = 30
+        full = int(width * self.done / max(self.total, 1))
+        print(f"\rsweep [{'#' * full}{'.' * (width - full)}] {self.done}/{self.total} sets, "
+              f"{el:.0f} s, ~{left:.0f} s left ", end="", file=sys.stderr, flush=True)  # fmt: skip
+
+    def close(self) -> None:
+        if self.show and self.done:
+            print(file=sys.stderr)
 
 
 def write_outputs(res: SweepResult, out: Path, plane_names: tuple[str, ...]) -> list[Path]:
