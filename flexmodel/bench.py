@@ -49,14 +49,16 @@ def _grid(step_deg: float) -> tuple[np.ndarray, np.ndarray]:
 def _naive_sigma(
     model: Model, name: str, t2: np.ndarray, t3: np.ndarray, p: np.ndarray
 ) -> np.ndarray:
-    import control
-
     ss = model.subsystem(name).state_space
     plane = model.plane()
     out = []
     for a, b in zip(t2, t3):
-        A, B = ss(plane.theta(a, b), p)
-        G = control.ctrb(np.array(A), np.array(B))
+        A, B = (np.array(x) for x in ss(plane.theta(a, b), p))
+        # the controllability matrix [B, AB, A^2 B, ...] (what control.ctrb forms)
+        cols = [B]
+        for _ in range(A.shape[0] - 1):
+            cols.append(A @ cols[-1])
+        G = np.hstack(cols)
         out.append(np.linalg.svd(G, compute_uv=False))
     return np.array(out)
 
@@ -132,9 +134,9 @@ def hand_sigma_bench(T2: np.ndarray, T3: np.ndarray, p: np.ndarray, ours: np.nda
     """Rate of :data:`HAND_KERNEL` on the grid and its largest difference from ``ours``."""
     import ctypes
 
-    from .compiled import SIMD_CFLAGS, _build, _cpu_id
+    from .compiled import SIMD_CFLAGS, build_library, cpu_id
 
-    lib = _build(HAND_KERNEL, "hand_sigma_h", SIMD_CFLAGS, _cpu_id())
+    lib = build_library(HAND_KERNEL, "hand_sigma_h", SIMD_CFLAGS, cpu_id())
     if lib is None:
         return None
     a, b = np.ascontiguousarray(T2.ravel()), np.ascontiguousarray(T3.ravel())
@@ -262,11 +264,31 @@ def run(repeats: int = 5, quick: bool = False) -> dict[str, Any]:
     )
     rate_lib, rate_naive = P2.size / t_lib, len(idx) / t_naive
     ok = np.isfinite(flat[idx]).all(axis=1)
+    # the numpy path (batched LAPACK eig; what runs without a C compiler), once
+    compiled_poles = maps.pole_kernel_available(h)
+    t_np, g_np = _median_time(lambda: maps.closed_loop_modes_grid(h, P2, P3, compiled=False), 1)
+    g_lib = maps.closed_loop_modes_grid(h, P2, P3)
+    g_np = {k: v.reshape(-1, v.shape[-1]) for k, v in g_np.items() if k != "stabilizable"}
+    g_lib = {k: v.reshape(-1, v.shape[-1]) for k, v in g_lib.items() if k != "stabilizable"}
+    fin = np.isfinite(g_np["real"])
+    z_lib, z_np = g_lib["real"] + 1j * g_lib["imag"], g_np["real"] + 1j * g_np["imag"]
     res["poles_lqr"] = {
         "grid_deg": 1.0 if not quick else 4.0, "configurations": P2.size, "naive_subset": len(idx),
         "library_configs_per_s": rate_lib, "naive_configs_per_s": rate_naive,
         "ratio": rate_lib / rate_naive, "target_ratio": 40, "target_configs_per_s": 1e5,
         "max_diff_rel": float(np.max(np.abs(flat[idx][ok] - naive[ok]) / np.abs(naive[ok]))),
+        "compiled_kernel": compiled_poles,
+        "numpy_path_configs_per_s": P2.size / t_np,
+        "numpy_path_max_diff_rel": float(
+            np.max(np.abs(g_np["real"][idx][ok] - naive[ok]) / np.abs(naive[ok]))
+        ),
+        "vs_numpy_path_same_nan": bool(np.array_equal(fin, np.isfinite(g_lib["real"]))),
+        "vs_numpy_path_max_diff_rel_pole": float(
+            np.max(np.abs(z_lib[fin] - z_np[fin]) / np.abs(z_np[fin]))
+        ),
+        "vs_numpy_path_max_diff_rel_real": float(
+            np.max(np.abs(g_lib["real"][fin] - g_np["real"][fin]) / np.abs(g_np["real"][fin]))
+        ),
     }  # fmt: skip
     clear_cache()
 
@@ -324,6 +346,19 @@ def report(res: dict[str, Any]) -> str:
             f"naive {r['naive_configs_per_s']:.3g}/s (subset of {r['naive_subset']}), "
             f"ratio {r['ratio']:.0f}x (target {r['target_ratio']}x)"
         )
+    r = res["poles_lqr"]
+    lines.append(
+        f"poles_lqr: max difference to naive {r['max_diff_rel']:.1e} (numpy path "
+        f"{r['numpy_path_max_diff_rel']:.1e}); numpy path (no compiler) "
+        f"{r['numpy_path_configs_per_s']:.3g}/s; compiled vs numpy path: max difference "
+        f"{r['vs_numpy_path_max_diff_rel_pole']:.1e} of |pole|, "
+        f"{r['vs_numpy_path_max_diff_rel_real']:.1e} of the real part, same NaN: "
+        f"{r['vs_numpy_path_same_nan']}"
+    )
+    lines.append(
+        f"sigma_horizontal max difference to naive {res['sigma_horizontal']['max_diff_rel_sigma_max']:.1e} "
+        f"of sigma_max; sigma_vertical {res['sigma_vertical']['max_diff_rel_sigma_max']:.1e}"
+    )
     hw = res["sigma_horizontal"].get("hand_written_c")
     if hw:
         lines.append(

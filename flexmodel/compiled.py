@@ -25,6 +25,7 @@ import subprocess
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -32,7 +33,17 @@ import numpy as np
 from .errors import NumericalError
 from .util import cache_dir
 
-__all__ = ["BatchedFunction", "PlaneFunction", "batched", "compiler_available", "plane_kernel"]
+__all__ = [
+    "BatchedFunction",
+    "PlaneFunction",
+    "batched",
+    "build_library",
+    "compiler_available",
+    "cpu_id",
+    "plane_kernel",
+    "CFLAGS",
+    "SIMD_CFLAGS",
+]
 
 CFLAGS = ("-O3", "-fPIC", "-shared", "-fopenmp", "-ffp-contract=off")
 
@@ -197,10 +208,13 @@ def batched(f: ca.Function, compile: bool = True) -> BatchedFunction:
 #: includes the CPU's identification, so a cache shared between machines is
 #: safe); no FMA contraction and no fast-math, so every operation rounds as in
 #: CasADi's own code and the results equal the per-call code bit for bit.
+#: ``-fno-trapping-math`` only lets the vectoriser evaluate both branches of a
+#: select (``a ? b : 0``): no value changes, and the loops are vectorised.
 SIMD_CFLAGS = (
     "-O3",
     "-march=native",
     "-fno-math-errno",
+    "-fno-trapping-math",
     "-mprefer-vector-width=512",
     "-fPIC",
     "-shared",
@@ -229,52 +243,89 @@ _UN = {
 
 _PLANE_DRIVER = r"""
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 #ifdef _OPENMP
 #include <omp.h>
 #endif
 #define FM_BLK 512
+#define FM_RUN 16
 static inline double fm_sign(double x) {{ return x < 0 ? -1. : (x > 0 ? 1. : x); }}
+static inline unsigned long long fm_bits(double x) {{ unsigned long long b; memcpy(&b, &x, 8); return b; }}
+
+/* per joint, a two-way table of recent angles (their bits) with their sine
+   and cosine: exact reuse of an angle met again, as on a grid */
+typedef struct {{ unsigned long long x; double s, c; }} fm_ent;
+
+static inline const fm_ent* fm_look(fm_ent* t, int shift, double x) {{
+    const unsigned long long bits = fm_bits(x);
+    const long h = (long)((bits * 0x9E3779B97F4A7C15ULL) >> shift) << 1;
+    if (t[h].x == bits) return t + h;
+    if (t[h + 1].x == bits) return t + h + 1;
+    t[h + 1] = t[h];
+    t[h].x = bits; t[h].s = sin(x); t[h].c = cos(x);
+    return t + h;
+}}
 
 /* out[i*{nout} ..] = f(theta_i, p), theta_i = base with the varying joints
-   set to v[0][i], v[1][i], ...; parameter-only subexpressions once per call */
+   set to v[0][i], v[1][i], ...; parameter-only subexpressions once per call;
+   on a run of configurations where one varying joint keeps its value (same
+   bits: a row of a grid), the subexpressions of that joint alone once per run */
 int {name}_plane(const double* const* v, const double* base, const double* p,
                  double* out, long n, int nthreads) {{
+    int err = 0, bits = 6;
 {prologue}
+    while (bits < 12 && (1L << bits) < 2 * n) ++bits;  /* 2 x 2^bits entries a joint */
 #ifdef _OPENMP
     if (nthreads > 0) omp_set_num_threads(nthreads);
-#pragma omp parallel if (n > 4 * FM_BLK)
+#pragma omp parallel if (n > 4 * FM_BLK) reduction(|:err)
 #endif
     {{
         double trig[{ntrig} + 1][FM_BLK];
-        /* per joint, a direct-mapped table of recent angles and their sine and
-           cosine: exact reuse (same bits) of an angle met again, as on a grid */
-        static const long FM_TAB = 1024;
-        unsigned long long tab_x[{nv} + 1][1024], nan_bits;
-        double tab_s[{nv} + 1][1024], tab_c[{nv} + 1][1024], nan_v = NAN;
+        long seg_s[FM_BLK + 1], seg_e[FM_BLK + 1], seg_k[FM_BLK + 1];
+        const long nent = 2L << bits;
+        const int shift = 64 - bits;
+        fm_ent* tab[{nv} + 1];
+        fm_ent* mem = (fm_ent*)malloc(sizeof(fm_ent) * nent * {nvt});
         long b0, i, j;
-        memcpy(&nan_bits, &nan_v, 8);  /* sin(NaN) = cos(NaN) = NaN: a valid entry */
-        for (i = 0; i < {nv} + 1; ++i)
-            for (j = 0; j < FM_TAB; ++j) {{ tab_x[i][j] = nan_bits; tab_s[i][j] = tab_c[i][j] = NAN; }}
+        if (mem == NULL) {{
+            err = 1;
+        }} else {{
+            const fm_ent nan_ent = {{fm_bits(NAN), NAN, NAN}};  /* sin(NaN) = cos(NaN) = NaN */
+            for (j = 0; j < nent * {nvt}; ++j) mem[j] = nan_ent;
+            for (j = 0; j < {nvt}; ++j) tab[j] = mem + j * nent;
+        }}
 #ifdef _OPENMP
-#pragma omp for schedule(dynamic, 8)
+#pragma omp for schedule(dynamic, 2)
 #endif
         for (b0 = 0; b0 < n; b0 += FM_BLK) {{
-            long nb = n - b0 < FM_BLK ? n - b0 : FM_BLK;
+            const long nb = n - b0 < FM_BLK ? n - b0 : FM_BLK;
             double* o = out + b0 * {nout};
-            /* sines and cosines of the varying joints (libm, scalar) */
-            for (i = 0; i < nb; ++i) {{
-                unsigned long long bits;
-                long h;
-{trig}
+            long nseg = 0, s = 0, g = 0, q;
+{loads}
+            if (mem == NULL) continue;
+            /* segments: runs (>= FM_RUN) of a joint's value, and the rest */
+            while (s < nb) {{
+                long bk = -1, be = s + 1, e;
+                unsigned long long x;
+{runs}
+                if (be - s >= FM_RUN) {{
+                    if (g < s) {{ seg_s[nseg] = g; seg_e[nseg] = s; seg_k[nseg++] = -1; }}
+                    seg_s[nseg] = s; seg_e[nseg] = be; seg_k[nseg++] = bk;
+                    s = g = be;
+                }} else {{
+                    ++s;
+                }}
             }}
-#pragma omp simd
-            for (i = 0; i < nb; ++i) {{
-{body}
+            if (g < nb) {{ seg_s[nseg] = g; seg_e[nseg] = nb; seg_k[nseg++] = -1; }}
+            for (q = 0; q < nseg; ++q) {{
+                const long s0 = seg_s[q], s1 = seg_e[q];
+{variants}
             }}
         }}
+        free(mem);
     }}
-    return 0;
+    return err;
 }}
 """
 
@@ -285,16 +336,24 @@ def _plane_source(f: ca.Function, vary: tuple[int, ...]) -> str | None:
     The SX instructions of ``f`` are written out one by one, each rounding as
     in CasADi's generated code; instructions depending only on ``p`` and the
     fixed joints go in a prologue run once per call; ``sin``/``cos`` of a
-    varying joint are computed before the vectorised loop.
+    varying joint are computed before the vectorised loop (a table keeps
+    those of recent angles).  For each varying joint there is a variant of
+    the loop for runs of configurations in which that joint keeps its value
+    (bit for bit): the instructions depending on that joint alone are then
+    evaluated once per run.  Every instruction sees the same operands as in
+    the per-call code, so the results are the same bit for bit.
     """
     if not f.is_a("SXFunction"):
         return None
     name = f.name()
     nout = f.nnz_out(0)
+    nv = len(vary)
     pos = {j: k for k, j in enumerate(vary)}
-    reg: dict[int, tuple[str, bool]] = {}  # work register -> (C expression, invariant)
+    reg: dict[int, tuple[str, int]] = {}  # work register -> (C name, mask of varying joints)
     pro: list[str] = []
-    body: list[str] = []
+    # loop instructions: (mask, kind, payload); kind "in" (joint), "trig" (buffer,
+    # joint, op), "expr" (C expression), "out" (nz)
+    ins_list: list[tuple[int, str, str, Any]] = []
     trig: dict[tuple[int, int], int] = {}  # (op, varying joint) -> trig buffer
     src_joint: dict[str, int] = {}  # C name of a varying-joint load -> its index in v
     for k in range(f.n_instructions()):
@@ -304,29 +363,33 @@ def _plane_source(f: ca.Function, vary: tuple[int, ...]) -> str | None:
         if op == ca.OP_INPUT:
             i, nz = ins
             if i == 0 and nz in pos:
-                body.append(f"const double {var} = v{pos[nz]}[i];")
+                ins_list.append((1 << pos[nz], "in", var, pos[nz]))
                 src_joint[var] = pos[nz]
-                reg[outs[0]] = (var, False)
+                reg[outs[0]] = (var, 1 << pos[nz])
             else:
                 pro.append(f"const double {var} = {'base' if i == 0 else 'p'}[{nz}];")
-                reg[outs[0]] = (var, True)
+                reg[outs[0]] = (var, 0)
             continue
         if op == ca.OP_CONST:
             pro.append(f"const double {var} = {float(f.instruction_constant(k))!r};")
-            reg[outs[0]] = (var, True)
+            reg[outs[0]] = (var, 0)
             continue
         if op == ca.OP_OUTPUT:
-            a, inv = reg[ins[0]]
+            a, mask = reg[ins[0]]
             o, nz = outs
             if o != 0:
                 return None
-            body.append(f"o[i * {nout} + {nz}] = {a};")
+            ins_list.append((-1, "out", a, nz))
             continue
         args = [reg[r] for r in ins]
-        if op in (ca.OP_SIN, ca.OP_COS) and not args[0][1] and args[0][0] in src_joint:
-            t = trig.setdefault((op, src_joint[args[0][0]]), len(trig))
-            body.append(f"const double {var} = trig[{t}][i];")
-            reg[outs[0]] = (var, False)
+        mask = 0
+        for _, m in args:
+            mask |= m
+        if op in (ca.OP_SIN, ca.OP_COS) and args[0][1] and args[0][0] in src_joint:
+            jt = src_joint[args[0][0]]
+            t = trig.setdefault((op, jt), len(trig))
+            ins_list.append((mask, "trig", var, (t, jt, op)))
+            reg[outs[0]] = (var, mask)
             continue
         if op in _UN and len(args) >= 1 and op not in _BIN:
             expr = _UN[op].format(a=args[0][0])
@@ -334,34 +397,79 @@ def _plane_source(f: ca.Function, vary: tuple[int, ...]) -> str | None:
             expr = _BIN[op].format(a=args[0][0], b=args[1][0])
         else:
             return None
-        inv = all(a[1] for a in args)
-        (pro if inv else body).append(f"const double {var} = {expr};")
-        reg[outs[0]] = (var, inv)
-    loads = [f"const double* v{k} = v[{k}] + b0;" for k in range(len(vary))]
-    tr = []
-    for k in range(len(vary)):
-        ops = {op: t for (op, j), t in trig.items() if j == k}
-        if not ops:
-            continue
-        tr.append(f"memcpy(&bits, &v{k}[i], 8); h = (long)((bits * 0x9E3779B97F4A7C15ULL) >> 54);")
-        tr.append(
-            f"if (bits != tab_x[{k}][h]) {{ tab_x[{k}][h] = bits; "
-            + (f"tab_s[{k}][h] = sin(v{k}[i]); " if ca.OP_SIN in ops else "")
-            + (f"tab_c[{k}][h] = cos(v{k}[i]); " if ca.OP_COS in ops else "")
-            + "}"
-        )
-        for op, t in ops.items():
-            tr.append(f"trig[{t}][i] = {'tab_s' if op == ca.OP_SIN else 'tab_c'}[{k}][h];")
+        if mask:
+            ins_list.append((mask, "expr", var, expr))
+        else:
+            pro.append(f"const double {var} = {expr};")
+        reg[outs[0]] = (var, mask)
     ind = " " * 16
+    variants = []
+    # variant kc: joint kc constant on the segment (-1: none)
+    for kc in [-1, *[k for k in range(nv) if any(m == 1 << k for m, *_ in ins_list)]]:
+        hoist: list[str] = []
+        body: list[str] = []
+        for mask, kind, var, pay in ins_list:
+            const = kc >= 0 and mask > 0 and mask == 1 << kc
+            if kind == "in":
+                (hoist if const else body).append(
+                    f"const double {var} = v{pay}[{'s0' if const else 'i'}];"
+                )
+            elif kind == "trig":
+                t, jt, op = pay
+                if const:
+                    hoist.append(f"const double {var} = ek->{'s' if op == ca.OP_SIN else 'c'};")
+                else:
+                    body.append(f"const double {var} = trig[{t}][i];")
+            elif kind == "expr":
+                (hoist if const else body).append(f"const double {var} = {pay};")
+            else:
+                body.append(f"o[i * {nout} + {pay}] = {var};")
+        fill = []
+        for jt in range(nv):
+            ops = {op: t for (op, j), t in trig.items() if j == jt}
+            if not ops or jt == kc:
+                continue
+            fill.append(
+                f"for (i = s0; i < s1; ++i) {{ const fm_ent* e = fm_look(tab[{jt}], shift, v{jt}[i]); "
+                + " ".join(
+                    f"trig[{t}][i] = e->{'s' if op == ca.OP_SIN else 'c'};" for op, t in ops.items()
+                )
+                + " }"
+            )
+        pre = []
+        if kc >= 0 and any(j == kc for (_, j) in trig):
+            pre.append(f"const fm_ent* ek = fm_look(tab[{kc}], shift, v{kc}[s0]);")
+        lines = [
+            f"if (seg_k[q] == {kc}) {{",
+            *["    " + x for x in pre + hoist + fill],
+            "#pragma omp simd",
+            "    for (i = s0; i < s1; ++i) {",
+            *["        " + x for x in body],
+            "    }",
+            "    continue;",
+            "}",
+        ]
+        variants.extend(lines)
+    runs = []
+    for k in range(nv):
+        if not any(m == 1 << k for m, *_ in ins_list):
+            continue
+        runs.append(
+            f"x = fm_bits(v{k}[s]); for (e = s + 1; e < nb && fm_bits(v{k}[e]) == x; ++e) {{}} "
+            f"if (e > be) {{ be = e; bk = {k}; }}"
+        )
     return _PLANE_DRIVER.format(
-        name=name, nout=nout, nv=len(vary), ntrig=len(trig),
+        name=name, nout=nout, nv=nv, nvt=max(nv, 1), ntrig=len(trig),
         prologue="\n".join("    " + s for s in pro) + "\n    (void)base; (void)p;",
-        trig="\n".join(ind + s for s in loads + tr),
-        body="\n".join(ind + s for s in loads + body),
+        loads="\n".join(
+            " " * 12 + f"const double* v{k} = v[{k}] + b0; (void)v{k};" for k in range(nv)
+        ),
+        runs="\n".join(ind + s for s in runs) + f"\n{ind}(void)x; (void)e;",
+        variants="\n".join(ind + s for s in variants),
     )  # fmt: skip
 
 
-def _cpu_id() -> str:
+def cpu_id() -> str:
     """The CPU's identification (model and flags), for the cache key of -march=native."""
     try:
         lines = Path("/proc/cpuinfo").read_text().splitlines()
@@ -373,7 +481,9 @@ def _cpu_id() -> str:
     return "\n".join([platform.machine(), platform.processor(), *sorted(set(keep))])
 
 
-def _build(src: str, name: str, flags: tuple[str, ...], extra_key: str = "") -> ctypes.CDLL | None:
+def build_library(
+    src: str, name: str, flags: tuple[str, ...], extra_key: str = ""
+) -> ctypes.CDLL | None:
     """Compile ``src`` (cached on disk, keyed by source, compiler and flags), load it."""
     cc = compiler_available()
     if cc is None:
@@ -450,8 +560,14 @@ class PlaneFunction:
         dp = ctypes.POINTER(ctypes.c_double)
         ptrs = (dp * max(1, len(vs)))(*[v.ctypes.data_as(dp) for v in vs])
         fn = getattr(self._lib, f"{self.function.name()}_plane")
-        fn(ptrs, bv.ctypes.data_as(dp), pv.ctypes.data_as(dp), out.ctypes.data_as(dp),
-           ctypes.c_long(n), ctypes.c_int(threads))  # fmt: skip
+        fn.restype = ctypes.c_int
+        err = fn(ptrs, bv.ctypes.data_as(dp), pv.ctypes.data_as(dp), out.ctypes.data_as(dp),
+                 ctypes.c_long(n), ctypes.c_int(threads))  # fmt: skip
+        if err:  # no memory for the sine tables: the general path
+            th = np.repeat(bv[None, :], n, axis=0)
+            for k, j in enumerate(self.vary):
+                th[:, j] = vs[k]
+            return batched(self.function).rows(th, pv, threads)
         return out
 
 
@@ -460,5 +576,8 @@ def plane_kernel(f: ca.Function, vary: tuple[int, ...], compile: bool = True) ->
     if f.n_in() != 2 or f.n_out() != 1 or f.nnz_out(0) != f.numel_out(0):
         raise ValueError("plane_kernel() needs f(x, p) with one dense output")
     src = _plane_source(f, tuple(vary)) if compile and compiler_available() else None
-    lib = None if src is None else _build(src, f"{f.name()}_plane", SIMD_CFLAGS, _cpu_id())
+    lib = None if src is None else build_library(src, f"{f.name()}_plane", SIMD_CFLAGS, cpu_id())
     return PlaneFunction(f, tuple(vary), f.nnz_out(0), lib)
+
+
+# --- Hamiltonian pole kernel: closed-loop LQR poles and mode scores per point ----

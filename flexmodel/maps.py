@@ -10,7 +10,11 @@ Closed-loop poles of the unrestricted LQR need no Riccati solve: they are the
 stable eigenvalues of the Hamiltonian ``H = [[A, -B R^-1 B^T], [-Q, -A^T]]``,
 and the top halves of their eigenvectors are the closed-loop eigenvectors,
 which :func:`closed_loop_real_parts` uses to tell the vibration modes apart
-(the energy score of :func:`flexmodel.control.closed_loop_modes`).
+(the energy score of :func:`flexmodel.control.closed_loop_modes`).  With a C
+compiler, a compiled kernel (:func:`flexmodel.polekernel.modes_kernel`: Hessenberg
+QR of the Hamiltonian, inverse iteration for the stable poles' vectors, the
+scores) runs per configuration across the cores; without one, or where it
+declines a configuration, batched numpy LAPACK (same numbers to round-off).
 """
 
 from __future__ import annotations
@@ -20,18 +24,23 @@ import os
 import sys
 import time
 from functools import cache
+from itertools import permutations
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from .closedloop import closed_loop
-from .compiled import BatchedFunction, PlaneFunction, batched, plane_kernel
+from .compiled import (
+    BatchedFunction,
+    PlaneFunction,
+    batched,
+    plane_kernel,
+)
 from .control import (
     AXIS_TOL,
     STABILIZABILITY_TOL,
     Weights,
-    assign_modes,
     default_weights,
     mode_scores,
     plant_function,
@@ -40,8 +49,15 @@ from .controllability import sigma_values_function
 from .errors import ConfigurationError
 from .model import Plane, Subsystem, check_angle
 from .params import Parameters
+from .polekernel import ModesKernel, modes_kernel
 
-__all__ = ["sigma", "closed_loop_real_parts", "closed_loop_modes_grid", "low_damping_bands"]
+__all__ = [
+    "sigma",
+    "closed_loop_real_parts",
+    "closed_loop_modes_grid",
+    "low_damping_bands",
+    "pole_kernel_available",
+]
 
 
 def _flat(sub: Subsystem, a, b, plane: Plane | None):  # type: ignore[no-untyped-def]
@@ -98,11 +114,13 @@ def sigma(
     out: str | Path | None = None,
     scaled: bool = False,
     plane: Plane | None = None,
+    progress: bool = False,
 ) -> np.ndarray:
     """Singular values of Gc, descending, shape ``a.shape + (2m,)``.
 
     ``scaled=True``: of the time-scaled matrix (see
-    :mod:`flexmodel.controllability`).
+    :mod:`flexmodel.controllability`).  ``progress=True`` prints a note on
+    stderr when the map is expected to take over a second.
 
     Compiled C (see :mod:`flexmodel.compiled`), evaluated on the numpy
     buffers; ``out=`` also writes an ``.npz`` with the grid, the parameters
@@ -112,14 +130,14 @@ def sigma(
     flat = _plane_arrays(sub, a, b, plane)
     if flat is None:  # not a plane call: the generic path (and its errors)
         shape, th, plane = _flat(sub, a, b, plane)
-        with _progress(len(th), f"sigma map ({sub.name})"):
+        with _progress(len(th), f"sigma map ({sub.name})", progress):
             res = _sigma_batch(sub, scaled)(th, sub.model.pvec(par)).reshape(shape + (-1,))
     else:
         # the SIMD plane kernel: angles straight from the input arrays, the
         # parameter-only subexpressions once per call (same numbers, bit for bit)
         shape, arrs, plane = flat
         n = int(np.prod(shape))
-        with _progress(n, f"sigma map ({sub.name})"):
+        with _progress(n, f"sigma map ({sub.name})", progress):
             kern = _sigma_plane(sub, scaled, plane.index)
             res = kern(arrs, plane.base, sub.model.pvec(par)).reshape(shape + (-1,))
     if out is not None:
@@ -128,18 +146,14 @@ def sigma(
     return res
 
 
-#: Show a progress note on stderr for maps expected to take over a second.
-PROGRESS = True
-
-
 class _progress:
     """A one-line progress note on stderr for maps expected to take over a second."""
 
     RATE = {"sigma": 2e6, "poles": 2e4}
 
-    def __init__(self, n: int, label: str) -> None:
+    def __init__(self, n: int, label: str, show: bool) -> None:
         kind = "sigma" if label.startswith("sigma") else "poles"
-        self.show = PROGRESS and n / self.RATE[kind] > 1.0
+        self.show = show and n / self.RATE[kind] > 1.0
         self.label, self.n = label, n
 
     def __enter__(self) -> None:
@@ -167,17 +181,32 @@ def _save(path, what, res, th, par, sub, plane) -> None:  # type: ignore[no-unty
 
 def _batched_matrices(sub: Subsystem, th: np.ndarray, p: np.ndarray):  # type: ignore[no-untyped-def]
     """A (N, n, n), B (N, n, nj), M, K (N, nq, nq), by one compiled batch call."""
+    return _split_rows(sub, _plant_batch(sub).rows(th, p))
+
+
+def _split_rows(sub: Subsystem, flat: np.ndarray):  # type: ignore[no-untyped-def]
+    """A, B, M, K (views) of rows (N, k) of the plant Function's output."""
     nq, nj = len(sub.coordinates), sub.n_joints
     n = 2 * nq + nj
-    flat = _plant_batch(sub).rows(th, p)
     sizes = [n * n, n * nj, nq * nq, nq * nq]
     parts = np.split(flat, np.cumsum(sizes)[:-1], axis=1)
-    N = len(th)
+    N = len(flat)
     A = parts[0].reshape(N, n, n).transpose(0, 2, 1)  # column-major vec
     B = parts[1].reshape(N, nj, n).transpose(0, 2, 1)
     M = parts[2].reshape(N, nq, nq).transpose(0, 2, 1)
     K = parts[3].reshape(N, nq, nq).transpose(0, 2, 1)
     return A, B, M, K
+
+
+@cache
+def _modes_kernel(sub: Subsystem) -> ModesKernel | None:
+    nq, nj = len(sub.coordinates), sub.n_joints
+    return modes_kernel(2 * nq + nj, nq, nj, sub.n_elastic)
+
+
+def pole_kernel_available(sub: Subsystem) -> bool:
+    """Whether the compiled pole kernel runs for ``sub`` (else the numpy path does)."""
+    return _modes_kernel(sub) is not None
 
 
 def _eig_threaded(H: np.ndarray, threads: int | None = None):  # type: ignore[no-untyped-def]
@@ -209,25 +238,58 @@ def closed_loop_modes_grid(
     params: Parameters | None = None,
     weights: Weights | None = None,
     plane: Plane | None = None,
+    progress: bool = False,
+    compiled: bool = True,
 ) -> dict[str, np.ndarray]:
     """Per-mode closed-loop poles of the LQR design plant over a batch.
 
     Returns ``real``, ``imag`` (>= 0; 0 for an overdamped mode, whose
     ``real`` is then the slower pole) and ``zeta``, each of shape
     ``a.shape + (m,)``, NaN where the plant is not stabilisable, and
-    ``stabilizable`` of shape ``a.shape``.
+    ``stabilizable`` of shape ``a.shape``.  ``compiled=False`` uses the
+    numpy path even where the compiled kernel is available (the same numbers
+    to round-off); ``progress=True`` prints a note on stderr for long maps.
     """
     shape, th, plane = _flat(sub, a, b, plane)
     p = sub.model.pvec(params)
     w = default_weights(sub) if weights is None else weights
-    with _progress(len(th), f"closed-loop pole map ({sub.name})"):
-        res = _modes_grid(sub, th, p, w)
+    with _progress(len(th), f"closed-loop pole map ({sub.name})", progress):
+        res = _modes_grid(sub, th, p, w, compiled)
     return {k: v.reshape(shape + v.shape[1:]) for k, v in res.items()}
 
 
-def _modes_grid(sub, th, p, w):  # type: ignore[no-untyped-def]
+def _modes_grid(sub, th, p, w, compiled: bool = True):  # type: ignore[no-untyped-def]
+    """Per-mode poles of the configurations ``th`` (N, nj): the compiled pole
+    kernel where it is available and succeeds, the numpy path elsewhere."""
+    rows = _plant_batch(sub).rows(th, p)
+    kern = _modes_kernel(sub) if compiled else None
+    if kern is None:
+        poles, score, rho = _poles_scores(sub, rows, w)
+    else:
+        poles, score, rho, status = kern(rows, w.Q, w.R)
+        redo = np.flatnonzero(status)
+        if len(redo):
+            poles[redo], score[redo], rho[redo] = _poles_scores(sub, rows[redo], w)
+    # the exact stabilisability test of control.check_stabilizable, run only
+    # where a clamped mode nearly loses its joint reaction (M12 phi_i ~ 0)
+    near = np.flatnonzero(rho.min(axis=1) < 1e-6)
+    stabilizable = np.ones(len(th), dtype=bool)
+    if len(near):
+        A, B, _, _ = _split_rows(sub, rows[near])
+        stabilizable[near] = _stabilizable(A, B)
+    a = _assign_modes(poles, score)
+    real, imag, zeta = a["real"], a["imag"], a["zeta"]
+    bad = ~stabilizable
+    for arr in (real, imag, zeta):
+        arr[bad] = np.nan
+    return {"real": real, "imag": imag, "zeta": zeta, "stabilizable": stabilizable}
+
+
+def _poles_scores(sub, rows, w):  # type: ignore[no-untyped-def]
+    """Closed-loop poles (N, n), mode scores (N, m, n) and the joint reactions
+    rho (N, m) of the clamped modes, by batched numpy linear algebra."""
     nj = sub.n_joints
-    A, B, M, K = _batched_matrices(sub, th, p)
+    A, B, M, K = _split_rows(sub, rows)
     N, n = A.shape[0], A.shape[1]
     G = B @ np.linalg.solve(w.R, np.swapaxes(B, 1, 2))
     H = np.empty((N, 2 * n, 2 * n))  # filled in place (np.block copies far more slowly)
@@ -242,21 +304,53 @@ def _modes_grid(sub, th, p, w):  # type: ignore[no-untyped-def]
     Li = np.linalg.inv(np.linalg.cholesky(M22))
     lam_c, U = np.linalg.eigh(Li @ K22 @ np.swapaxes(Li, 1, 2))
     phi = np.swapaxes(Li, 1, 2) @ U  # (N, m, m), columns mass-normalised
-    # the exact stabilisability test of control.check_stabilizable, run only
-    # where a clamped mode nearly loses its joint reaction (M12 phi_i ~ 0)
     r = M[:, :nj, nj:] @ phi  # (N, nj, m)
     rho = np.einsum("nji,njk,nki->ni", r, np.linalg.inv(M[:, :nj, :nj]), r)
-    near = np.flatnonzero(rho.min(axis=1) < 1e-6)
-    stabilizable = np.ones(len(th), dtype=bool)
-    if len(near):
-        stabilizable[near] = _stabilizable(A[near], B[near])
-    score = mode_scores(poles, X1, M, K22, phi, lam_c, nj)
-    a = assign_modes(poles, score)
-    real, imag, zeta = a["real"], a["imag"], a["zeta"]
-    bad = ~stabilizable
-    for arr in (real, imag, zeta):
-        arr[bad] = np.nan
-    return {"real": real, "imag": imag, "zeta": zeta, "stabilizable": stabilizable}
+    return poles, mode_scores(poles, X1, M, K22, phi, lam_c, nj), rho
+
+
+def _assign_modes(poles: np.ndarray, score: np.ndarray) -> dict[str, np.ndarray]:
+    """:func:`flexmodel.control.assign_modes`, its overdamped step vectorised
+    (the same comparisons and maxima, so the same numbers)."""
+    N, m, n = score.shape
+    s = np.where(np.isfinite(score), score, 0.0)
+    total = s.sum(axis=1)  # (N, n)
+    total = np.where(np.isfinite(score[:, 0, :]), total, -np.inf)
+    top = np.argsort(-total, axis=1)[:, :m]  # (N, m) the vibration poles
+    frac = s / np.maximum(s.sum(axis=1, keepdims=True), 1e-300)
+    ftop = np.take_along_axis(frac, top[:, None, :].repeat(m, axis=1), axis=2)  # (N, m, m)
+    pick = np.zeros((N, m), dtype=int)
+    if m <= 4:  # all permutations, vectorised over the batch
+        best = np.full(N, -np.inf)
+        for perm in permutations(range(m), m):
+            tot = sum(ftop[:, i, perm[i]] for i in range(m))
+            better = tot > best
+            best = np.where(better, tot, best)
+            pick[better] = top[better][:, list(perm)]
+    else:  # the same maximum by the Hungarian method, point by point
+        import scipy.optimize
+
+        for k in range(N):
+            rows, cols = scipy.optimize.linear_sum_assignment(-ftop[k])
+            pick[k, rows] = top[k, cols]
+    chosen = np.take_along_axis(poles, pick, axis=1)
+    real, imag = chosen.real.copy(), np.abs(chosen.imag)
+    overdamped = imag <= 1e-9 * np.abs(chosen)
+    kk, ii = np.nonzero(overdamped)
+    if len(kk):
+        # the slower real pole among those scoring >= half as much for the
+        # mode and not taken by another mode
+        P, S = poles[kk], s[kk, ii]  # (K, n)
+        mine = pick[kk, ii]
+        ar = np.arange(len(kk))
+        others = np.zeros(P.shape, dtype=bool)
+        for c in range(m):
+            others[ar, pick[kk, c]] |= c != ii
+        cand = ~others & (np.abs(P.imag) <= 1e-9 * np.abs(P)) & (S >= 0.5 * S[ar, mine][:, None])
+        real[kk, ii] = np.where(cand, P.real, -np.inf).max(axis=1)
+        imag[kk, ii] = 0.0
+    zeta = np.where(overdamped, 1.0, -real / np.hypot(real, imag))
+    return {"real": real, "imag": imag, "zeta": zeta}
 
 
 def closed_loop_real_parts(
@@ -268,17 +362,20 @@ def closed_loop_real_parts(
     weights: Weights | None = None,
     out: str | Path | None = None,
     plane: Plane | None = None,
+    progress: bool = False,
+    compiled: bool = True,
 ) -> np.ndarray:
     """Real parts of the closed-loop vibration poles, ``a.shape + (m,)``.
 
-    ``law="lqr"`` (batched through the Hamiltonian); NaN where the plant is
-    not stabilisable.  ``law="structured"`` solves the restricted problem at
-    every point (an NLP each: for small batches only).
+    ``law="lqr"`` (batched through the Hamiltonian, see
+    :func:`closed_loop_modes_grid` for ``compiled`` and ``progress``); NaN
+    where the plant is not stabilisable.  ``law="structured"`` solves the
+    restricted problem at every point (an NLP each: for small batches only).
     """
     shape, th, plane = _flat(sub, a, b, plane)
     par = sub.model.Params() if params is None else params
     if law == "lqr":
-        res = closed_loop_modes_grid(sub, a, b, par, weights, plane)["real"]
+        res = closed_loop_modes_grid(sub, a, b, par, weights, plane, progress, compiled)["real"]
     elif law == "structured":
         real = np.full((len(th), sub.n_elastic), np.nan)
         for k in range(len(th)):

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__, closedloop, figures, maps, paper
+from . import __version__, closedloop, figures, paper
 from .control import default_weights
 from .errors import ConfigurationError
 from .lines import distance_to_lines, lines_json
@@ -111,7 +111,6 @@ def reproduce(
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     pr = _Progress(11, progress)
     t_start = time.perf_counter()
-    shown, maps.PROGRESS = maps.PROGRESS, False  # the stages report their own progress
     try:
         names = branches(model.plane())
         lines = pr.run("tracing the singular lines", lambda: singular_lines(h, par))
@@ -152,7 +151,6 @@ def reproduce(
         for name in OUTPUT_FILES:
             shutil.move(str(stage / name), str(out / name))
     finally:
-        maps.PROGRESS = shown
         shutil.rmtree(stage, ignore_errors=True)
     return summary
 

@@ -1,0 +1,204 @@
+"""The fast paths of the maps against the general ones.
+
+* the plane kernel's run variants (a joint constant over a run of
+  configurations, as on the rows of a grid) give the per-call code's numbers
+  bit for bit, whatever the layout of the angles;
+* the compiled pole kernel (Hessenberg QR of the Hamiltonian, inverse
+  iteration, scores in C) gives the numpy path's poles to round-off, the same
+  NaN pattern and the same mode labels;
+* the vectorised mode assignment equals :func:`flexmodel.control.assign_modes`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import MODEL, random_params
+
+from flexmodel import compiled, maps, polekernel
+from flexmodel.control import assign_modes, default_weights
+from flexmodel.controllability import sigma_values_function
+
+H = MODEL.subsystem("horizontal")
+PLANE = MODEL.plane()
+
+
+def _bits(x: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(x).view(np.uint64)
+
+
+def _reference(sub, a, b, p, scaled=False):  # type: ignore[no-untyped-def]
+    th = PLANE.theta(np.ravel(a), np.ravel(b))
+    return compiled.batched(sigma_values_function(sub, scaled))(th, p)
+
+
+def _layouts(rng):  # type: ignore[no-untyped-def]
+    """Angle layouts: grids both ways, short and long runs, signed zeros in runs."""
+    t = rng.uniform(-np.pi, np.pi, 23)
+    s = rng.uniform(-np.pi, np.pi, 41)
+    T2, T3 = np.meshgrid(t, s, indexing="xy")
+    yield T2.ravel(), T3.ravel()
+    T2, T3 = np.meshgrid(t, s, indexing="ij")
+    yield T2.ravel(), T3.ravel()
+    # runs of every length around the threshold, mixed with random angles
+    lens = rng.integers(1, 40, 120)
+    a = np.concatenate([np.full(k, v) for k, v in zip(lens, rng.uniform(-7, 7, lens.size))])
+    b = rng.uniform(-7, 7, a.size)
+    yield a, b
+    yield b, a
+    # +0.0 and -0.0 are different angles for the tables and the runs
+    z = np.where(rng.random(3000) < 0.5, 0.0, -0.0)
+    yield z, np.full(z.size, 0.7)
+    yield np.full(z.size, -1.1), z
+    # longer than one block of the kernel, both joints constant
+    yield np.full(5000, 0.3), np.full(5000, -2.0)
+
+
+@pytest.mark.parametrize("name", ["horizontal", "vertical"])
+@pytest.mark.parametrize("scaled", [False, True])
+def test_plane_kernel_runs_bit_for_bit(name, scaled, rng):
+    sub = MODEL.subsystem(name)
+    kern = compiled.plane_kernel(sigma_values_function(sub, scaled), PLANE.index)
+    for a, b in _layouts(rng):
+        p = random_params(rng).vector()
+        ref = _reference(sub, a, b, p, scaled)
+        for threads in (0, 1):
+            got = kern([a, b], PLANE.base, p, threads=threads)
+            np.testing.assert_array_equal(_bits(got), _bits(ref))
+
+
+def test_sigma_on_broadcast_axes_equals_full_grid(rng):
+    t = np.linspace(0.01, 3.1, 301)
+    s = rng.uniform(-np.pi, np.pi, 57)
+    par = random_params(rng)
+    T2, T3 = np.meshgrid(t, s)
+    full = maps.sigma(H, T2, T3, par)
+    axes = maps.sigma(H, t[None, :], s[:, None], par)
+    np.testing.assert_array_equal(_bits(axes), _bits(full))
+    ref = _reference(H, T2, T3, H.model.pvec(par)).reshape(full.shape)
+    np.testing.assert_array_equal(_bits(full), _bits(ref))
+
+
+def test_plane_kernel_without_compiler_is_the_generic_path(rng):
+    f = sigma_values_function(H)
+    slow = compiled.plane_kernel(f, PLANE.index, compile=False)
+    assert not slow.compiled
+    a, b = rng.uniform(-np.pi, np.pi, (2, 300))
+    p = random_params(rng).vector()
+    np.testing.assert_array_equal(slow([a, b], PLANE.base, p), _reference(H, a, b, p))
+
+
+def _close_poles(g1, g2, tol=1e-9):  # type: ignore[no-untyped-def]
+    np.testing.assert_array_equal(g1["stabilizable"], g2["stabilizable"])
+    for k in ("real", "imag", "zeta"):
+        np.testing.assert_array_equal(np.isnan(g1[k]), np.isnan(g2[k]))
+    ok = np.isfinite(g1["real"])
+    z1 = g1["real"][ok] + 1j * g1["imag"][ok]
+    z2 = g2["real"][ok] + 1j * g2["imag"][ok]
+    # each mode's pole (so its label too) to round-off of its size
+    assert np.max(np.abs(z1 - z2) / np.abs(z2)) < tol
+    assert np.max(np.abs(g1["zeta"][ok] - g2["zeta"][ok])) < tol
+
+
+def _grid_both(th, par):  # type: ignore[no-untyped-def]
+    p, w = MODEL.pvec(par), default_weights(H)
+    fast = maps._modes_grid(H, th, p, w, compiled=True)
+    slow = maps._modes_grid(H, th, p, w, compiled=False)
+    return fast, slow
+
+
+@pytest.fixture
+def pole_kernel():  # type: ignore[no-untyped-def]
+    kern = maps._modes_kernel(H)
+    if kern is None:
+        pytest.skip("no working C compiler")
+    return kern
+
+
+@pytest.mark.usefixtures("pole_kernel")
+def test_pole_kernel_equals_numpy_path_at_random_configurations(rng):
+    for _ in range(3):
+        par = random_params(rng)
+        th = PLANE.theta(*rng.uniform(-np.pi, np.pi, (2, 400)))
+        fast, slow = _grid_both(th, par)
+        _close_poles(fast, slow)
+
+
+@pytest.mark.usefixtures("pole_kernel")
+def test_pole_kernel_equals_numpy_path_on_a_grid_with_lines(rng):
+    t = np.radians(np.arange(2.0, 180, 4.0))
+    T2, T3 = np.meshgrid(t, t)
+    th = PLANE.theta(T2.ravel(), T3.ravel())
+    fast, slow = _grid_both(th, MODEL.Params().with_values({"GJ2": 30.0, "m3": 0.2}))
+    _close_poles(fast, slow)
+    # the lines, where the plant is not stabilisable, are NaN in both
+    pts = [(-10 * np.pi / 180, 41 * np.pi / 180)]
+    fast, slow = _grid_both(PLANE.theta(*np.array(pts).T), None)
+    _close_poles(fast, slow)
+
+
+def test_pole_kernel_raw_outputs(pole_kernel, rng):
+    par = random_params(rng)
+    th = PLANE.theta(*rng.uniform(-np.pi, np.pi, (2, 200)))
+    w = default_weights(H)
+    rows = maps._plant_batch(H).rows(th, MODEL.pvec(par))
+    poles, score, rho, status = pole_kernel(rows, w.Q, w.R)
+    ok = status == 0
+    assert ok.mean() > 0.9
+    p2, s2, r2 = maps._poles_scores(H, rows, w)
+    np.testing.assert_allclose(np.sort_complex(poles[ok]), np.sort_complex(p2[ok]), rtol=1e-9)
+    np.testing.assert_allclose(rho[ok], r2[ok], rtol=1e-8, atol=1e-14)
+    assert np.all(poles[ok].real < 0)
+    # scores: the same poles are -inf (the lower conjugates); the rest to round-off
+    # (matched by the pole, the two orders of equal real parts may differ)
+    for k in np.flatnonzero(ok)[:50]:
+        for j in range(poles.shape[1]):
+            i = np.argmin(np.abs(p2[k] - poles[k, j]))
+            assert np.isfinite(score[k, :, j]).all() == np.isfinite(s2[k, :, i]).all()
+            if np.isfinite(s2[k, :, i]).all():
+                np.testing.assert_allclose(score[k, :, j], s2[k, :, i], rtol=1e-6, atol=1e-9)
+
+
+def test_points_the_kernel_refuses_take_the_numpy_path(pole_kernel, monkeypatch, rng):
+    class Refusing:
+        def __call__(self, rows, Q, R):  # type: ignore[no-untyped-def]
+            poles, score, rho, status = pole_kernel(rows, Q, R)
+            status[::3] = 7
+            poles[::3], score[::3], rho[::3] = np.nan, np.nan, np.nan
+            return poles, score, rho, status
+
+    th = PLANE.theta(*rng.uniform(-np.pi, np.pi, (2, 60)))
+    par = random_params(rng)
+    ref = maps._modes_grid(H, th, MODEL.pvec(par), default_weights(H), compiled=False)
+    monkeypatch.setattr(maps, "_modes_kernel", lambda sub: Refusing())
+    got = maps._modes_grid(H, th, MODEL.pvec(par), default_weights(H), compiled=True)
+    _close_poles(got, ref)
+    for k in ("real", "imag", "zeta"):
+        np.testing.assert_array_equal(got[k][::3], ref[k][::3])  # the numpy numbers
+
+
+def test_no_compiler_no_pole_kernel(monkeypatch):
+    monkeypatch.setattr(polekernel, "compiler_available", lambda: None)
+    assert polekernel.modes_kernel(7, 3, 1, 2) is None
+
+
+def test_vectorised_assignment_equals_control(rng):
+    t = np.radians(np.arange(1.0, 180, 3.0))
+    T2, T3 = np.meshgrid(t, t)
+    th = PLANE.theta(T2.ravel(), T3.ravel())
+    rows = maps._plant_batch(H).rows(th, MODEL.pvec(random_params(rng)))
+    poles, score, _ = maps._poles_scores(H, rows, default_weights(H))
+    ref, got = assign_modes(poles, score), maps._assign_modes(poles, score)
+    assert np.any(ref["imag"] == 0)  # overdamped modes are exercised
+    for k in ref:
+        np.testing.assert_array_equal(got[k], ref[k])
+    # synthetic: real poles, ties and -inf scores, 3 modes
+    N, m, n = 400, 3, 8
+    pr = -rng.uniform(0.1, 10, (N, n))
+    pi = np.where(rng.random((N, n)) < 0.5, 0.0, rng.uniform(0, 20, (N, n)))
+    P = pr + 1j * pi
+    S = rng.choice([0.0, 0.1, 0.2, 0.5], (N, m, n))
+    S[rng.random((N, m, n)) < 0.1] = -np.inf
+    ref, got = assign_modes(P, S), maps._assign_modes(P, S)
+    for k in ref:
+        np.testing.assert_array_equal(got[k], ref[k])
