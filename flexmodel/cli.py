@@ -433,8 +433,7 @@ def _cmd_step(args: argparse.Namespace, model: Model) -> int:
     if plot is not None:
         from . import figures
 
-        fig = figures.step_figure(r, ident)
-        fig.savefig(plot, dpi=150)
+        figures.save_as(figures.step_figure(r, ident), plot)
         out["plot"] = str(plot)
     if args.json:
         print(json.dumps(jsonable(out)))
@@ -638,7 +637,7 @@ def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
 
         fig = figures.simulation_figure(res, residual_sub)
         _writable_dir(str(Path(args.plot).parent) if str(Path(args.plot).parent) else ".")
-        fig.savefig(args.plot, dpi=150)
+        figures.save_as(fig, args.plot)
         print(args.plot)
     return 0
 
@@ -765,6 +764,48 @@ def _cmd_sweep(args: argparse.Namespace, model: Model) -> int:
     )
     for p_ in paths:
         print(p_)
+    return 0
+
+
+def _cmd_design(args: argparse.Namespace, model: Model) -> int:
+    from . import design
+
+    plane = model.plane()
+    if len(plane.vary) != 2:
+        raise ConfigurationError(
+            "design needs a model whose configuration is a plane of two angles"
+        )
+    keep = [_pair(a, "--keep-clear", plane.vary) for a in (args.keep_clear or [])]
+    if not keep:
+        raise ConfigurationError("give at least one --keep-clear A,B [deg]")
+    bounds = design.parse_bounds(args.vary_bounds or [], model)
+    if args.grid is not None and args.grid < 0:
+        raise ConfigurationError(f"--grid must be >= 0, got {args.grid}")
+    sub = model.subsystem(args.subsystem)
+    res = design.design(
+        sub, keep, bounds, args.margin, _params(args, model), plane, grid=args.grid,
+        progress=not args.quiet,
+    )  # fmt: skip
+    out = {"model": model.name, "subsystem": sub.name, **res.to_json()}
+    if args.json:
+        print(json.dumps(jsonable(out)))
+    else:
+        units = model.Params.UNITS
+        print(", ".join(f"{n} = {v:.6g} {units[n]}" for n, v in res.values.items())
+              + f" (nominal {', '.join(f'{v:g}' for v in res.nominal.values())})")  # fmt: skip
+        for d in out["distances"]:
+            print(f"  ({d['theta2_deg']:g}, {d['theta3_deg']:g}) deg: {d['distance_deg']:.4f} deg "
+                  f"from a line of mode {d['nearest_mode']}")  # fmt: skip
+        v = res.verified
+        print(f"verified by tracing afresh: smallest distance {v['min_distance_deg']:.4f} deg "
+              f"(difference {v['max_difference_deg']:.1e} deg)")  # fmt: skip
+    if res.margin_deg is not None and not res.met:
+        print(
+            f"flexmodel design: the margin of {res.margin_deg:g} deg cannot be met within the "
+            f"bounds; the result keeps {res.verified['min_distance_deg']:.4f} deg",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 
@@ -951,7 +992,7 @@ def _cmd_figures(args: argparse.Namespace, model: Model) -> int:
             if not points:
                 raise ConfigurationError("figure 7 needs configurations: --at NAME=A,B")
             fig = figures.fig7(sub, points, params, plane=plane)
-        written += figures.save(fig, out, f"fig{n}")
+        written += figures.save(fig, out, f"fig{n}", tuple(args.format or ("png", "svg")))
     for path in written:
         print(path)
     return 0
@@ -1307,6 +1348,27 @@ def build_parser(model: Model | None = None) -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser(
+        "design",
+        help="choose parameters that keep configurations clear of the singular lines",
+        description="Maximise the smallest distance [deg] from the --keep-clear configurations "
+        "to any singular line over the --vary bounds, or, with --margin, meet that distance at "
+        "the least change from the nominal values (trust-region SLP with casadi.nlpsol and "
+        "exact sensitivities); the optimum is verified by tracing the lines afresh.",
+    )
+    p.add_argument("--keep-clear", dest="keep_clear", action="append", metavar="A,B",
+                   help="a configuration of the plane's two angles [deg] (repeatable)")  # fmt: skip
+    p.add_argument("--vary", dest="vary_bounds", action="append", metavar="NAME=LO:HI",
+                   help="a parameter and its bounds [SI units] (repeatable)")  # fmt: skip
+    p.add_argument("--margin", type=float, default=None, metavar="DEG",
+                   help="required distance [deg]: least change that meets it")  # fmt: skip
+    p.add_argument("--grid", type=int, default=None, metavar="N",
+                   help="points per parameter of the starting scan (default 5, or 3 for three)")  # fmt: skip
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    _add_subsystem(p, model)
+    _add_common(p, model)
+    p.set_defaults(func=_cmd_design)
+
+    p = sub.add_parser(
         "vsmfc",
         help="tip step of a single flexible link by variable structure model-following control",
         description="VSMFC designed on the rigid mode and the first --modes flexible modes, "
@@ -1328,7 +1390,7 @@ def build_parser(model: Model | None = None) -> argparse.ArgumentParser:
     _add_common(p, model, default="single_link")
     p.set_defaults(func=_cmd_vsmfc)
 
-    p = sub.add_parser("figures", help="write the paper's figures as PNG and SVG")
+    p = sub.add_parser("figures", help="write the paper's figures (PNG and SVG, or --format)")
     p.add_argument(
         "--fig",
         type=int,
@@ -1342,6 +1404,12 @@ def build_parser(model: Model | None = None) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--at", action="append", metavar="NAME=A,B", help="a named configuration to mark [deg]"
+    )
+    p.add_argument(
+        "--format",
+        action="append",
+        choices=["png", "svg", "pdf"],
+        help="file format (repeatable; default: png and svg)",
     )
     _add_subsystem(p, model)
     _add_plane(p)
@@ -1358,6 +1426,7 @@ _VALUE_OPTIONS = (
     "--set",
     "--fix",
     "--at",
+    "--keep-clear",
     "--vary",
     "--initial",
     "--zeta",

@@ -30,6 +30,7 @@ __all__ = [
     "CurveSystem",
     "trace_curve",
     "project",
+    "curve_tangent",
     "densify",
 ]
 
@@ -97,6 +98,13 @@ class CurveSystem:
         self._F_expr, self._x, self._p = F, x, p
 
     @cached_property
+    def param_jacobian(self) -> ca.Function:
+        """(x, p) -> dF/dp, for the motion of the curve with its parameters."""
+        return ca.Function(
+            "Fp", [self._x, self._p], [ca.densify(ca.jacobian(self._F_expr, self._p))]
+        )
+
+    @cached_property
     def residual_rows(self) -> BatchedFunction:
         """Compiled batch evaluator x (rows) -> [F(x); vec(dF/dx)] (for densification)."""
         J = ca.jacobian(self._F_expr, self._x)
@@ -126,7 +134,11 @@ class CurveSystem:
         return np.concatenate([ang, y[1:]])
 
 
-def _tangent_from(J: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
+def curve_tangent(J: np.ndarray, prev: np.ndarray | None = None) -> np.ndarray:
+    """The null vector of the curve's Jacobian ``J``, scaled to unit length in the angles.
+
+    Oriented along ``prev`` when given.
+    """
     _, _, vt = np.linalg.svd(J)
     t = vt[-1]
     t = t / np.linalg.norm(t[:2])
@@ -208,7 +220,7 @@ def densify(
 
 
 def _tangent(sys: CurveSystem, x: np.ndarray, p: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
-    return _tangent_from(np.array(sys.J(x, p)), prev)
+    return curve_tangent(np.array(sys.J(x, p)), prev)
 
 
 def trace_curve(
@@ -240,7 +252,7 @@ def trace_curve(
             if h < step * 1e-4:
                 raise NumericalError("continuation failed: step size underflow")
             continue
-        t = _tangent_from(np.array(out[2]), t)
+        t = curve_tangent(np.array(out[2]), t)
         x = sol
         pts.append(x.copy())
         travelled += float(dist)

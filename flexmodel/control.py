@@ -35,6 +35,7 @@ import warnings
 from dataclasses import dataclass
 from functools import cache
 from itertools import permutations
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -51,6 +52,8 @@ __all__ = [
     "Weights",
     "default_weights",
     "design_plant",
+    "design_statespace",
+    "design_state_names",
     "lqr",
     "structured",
     "LQResult",
@@ -163,6 +166,35 @@ def design_plant(
     theta, p = sub.arguments(config, params)
     A, B = plant_function(sub)(theta, p)
     return np.array(A), np.array(B)
+
+
+def design_state_names(sub: Subsystem) -> tuple[list[str], list[str]]:
+    """(states, inputs) of the design plant: ``[q; q'; u]`` and ``v`` (see :func:`design_statespace`)."""
+    states = (
+        list(sub.coordinates) + [f"d{c}" for c in sub.coordinates] + [f"u_{j}" for j in sub.joints]
+    )
+    return states, [f"v_{j}" for j in sub.joints]
+
+
+def design_statespace(sub: Subsystem, config: Config, params: Parameters | None = None) -> Any:
+    """The design plant as a named ``control.StateSpace`` (needs python-control).
+
+    States ``<q>`` for every coordinate of the subsystem (joints, then
+    elastic) [rad, m], then their rates ``d<q>``, then the velocity commands
+    ``u_<joint>`` [rad/s]; inputs ``v_<joint>``, the command rates
+    [rad/s^2]; outputs the states.  (The torque plant,
+    :meth:`flexmodel.model.Subsystem.to_statespace`, has states
+    ``[d<e>; <e>]`` of the elastic coordinates only and inputs ``tau_<joint>``.)
+    """
+    try:
+        import control
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError("design_statespace needs python-control: pip install control") from exc
+    A, B = design_plant(sub, config, params)
+    states, inputs = design_state_names(sub)
+    n = A.shape[0]
+    return control.ss(A, B, np.eye(n), np.zeros((n, B.shape[1])), states=states, inputs=inputs,
+                      outputs=list(states))  # fmt: skip
 
 
 # ---------------------------------------------------------------------------

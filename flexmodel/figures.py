@@ -20,18 +20,53 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.colors import LogNorm
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, SubFigure
 
 from . import maps
 from .closedloop import identify_damping, step_response
+from .errors import ConfigurationError
 from .lines import Line
 from .model import Model, Plane, Subsystem
 from .params import Parameters
 from .singular import singular_lines
 from .workspace import branches, cartesian_lines, subspace_map, tip_position
 
-__all__ = ["fig3", "fig4", "fig5", "fig6", "fig7", "step_figure", "simulation_figure", "save"]
+__all__ = [
+    "fig3",
+    "fig4",
+    "fig5",
+    "fig6",
+    "fig7",
+    "step_figure",
+    "simulation_figure",
+    "shaper_curves",
+    "shaping_points",
+    "motion_figure",
+    "figure_for",
+    "save",
+    "save_as",
+    "FORMATS",
+]
+
+#: A figure function draws into a whole Figure or into a SubFigure of the
+#: user's (``fig.subfigures(...)``), to compose panels.
+FigureLike = Figure | SubFigure
+
+#: The file formats :func:`save` writes.
+FORMATS = ("png", "svg", "pdf")
+
+
+def figure_for(fig: FigureLike | None, size: tuple[float, float]) -> FigureLike:
+    """``fig`` itself to draw into (cleared), or a new constrained-layout Figure of ``size`` [in]."""
+    if fig is None:
+        return Figure(figsize=size, layout="constrained")
+    if not isinstance(fig, (Figure, SubFigure)):
+        raise TypeError(f"fig must be a matplotlib Figure or SubFigure, got {type(fig).__name__}")
+    fig.clear()
+    return fig
+
 
 LINESTYLES = {1: "--", 2: "-.", 3: ":"}
 COLORS = {1: "tab:blue", 2: "tab:red", 3: "tab:green"}
@@ -61,8 +96,12 @@ def _plane_labels(ax, plane: Plane) -> None:  # type: ignore[no-untyped-def]
 
 
 def fig3(
-    sub: Subsystem, params: Parameters | None = None, n: int = 721, plane: Plane | None = None
-) -> Figure:
+    sub: Subsystem,
+    params: Parameters | None = None,
+    n: int = 721,
+    plane: Plane | None = None,
+    fig: FigureLike | None = None,
+) -> FigureLike:
     """Fig. 3: sigma_min of Gc (log scale) and the scaled ratio over (0, pi)^2."""
     plane = sub.model.plane() if plane is None else plane
     t = np.linspace(0, math.pi, n)[1:-1]
@@ -71,7 +110,7 @@ def fig3(
     sc = maps.sigma(sub, T2, T3, params, scaled=True, plane=plane)
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = sc[..., -1] / sc[..., 0]
-    fig = Figure(figsize=(11, 4.6), layout="constrained")
+    fig = figure_for(fig, (11, 4.6))
     axes = fig.subplots(1, 2)
     d2, d3 = np.degrees(T2), np.degrees(T3)
     panels = (
@@ -112,7 +151,9 @@ def fig4(
     lines: list[Line] | None = None,
     points: Points | None = None,
     plane: Plane | None = None,
-) -> Figure:
+    fig: FigureLike | None = None,
+    ax: Axes | None = None,
+) -> FigureLike:
     """Fig. 4: the complete map of singular lines (mode 1 dashed, mode 2 dash-dot).
 
     ``points``: named configurations to mark, ``{name: (a_deg, b_deg)}`` (for
@@ -123,8 +164,11 @@ def fig4(
     plane = sub.model.plane() if plane is None else plane
     if lines is None:
         lines = singular_lines(sub, params, plane=plane)
-    fig = Figure(figsize=(7, 6.4), layout="constrained")
-    ax = fig.subplots()
+    if ax is None:
+        fig = figure_for(fig, (7, 6.4))
+        ax = fig.subplots()
+    else:
+        fig = ax.figure
     labelled = set()
     for ln in lines:
         for a, b in ln.pieces():
@@ -172,13 +216,40 @@ def fig4(
     return fig
 
 
-def save(fig: Figure, out: Path, stem: str) -> list[Path]:
-    """Write ``stem.png`` and ``stem.svg`` into ``out``; returns the paths."""
+def save(
+    fig: FigureLike, out: Path, stem: str, formats: tuple[str, ...] = ("png", "svg")
+) -> list[Path]:
+    """Write ``stem.<format>`` into ``out`` for each of ``formats`` (see :data:`FORMATS`).
+
+    PNG at 150 dpi; SVG and PDF are vector.  Returns the paths.
+    """
+    bad = [f for f in formats if f not in FORMATS]
+    if bad or not formats:
+        raise ConfigurationError(
+            f"figure formats must be among {', '.join(FORMATS)}, got {', '.join(formats) or 'none'}"
+        )
     out.mkdir(parents=True, exist_ok=True)
-    paths = [out / f"{stem}.png", out / f"{stem}.svg"]
-    fig.savefig(paths[0], dpi=150)
-    fig.savefig(paths[1])
+    paths = []
+    for f in dict.fromkeys(formats):
+        path = out / f"{stem}.{f}"
+        save_as(fig, path)
+        paths.append(path)
     return paths
+
+
+def save_as(fig: FigureLike, path: Path | str) -> None:
+    """Write the figure (the whole Figure a SubFigure belongs to) to ``path``, format by suffix.
+
+    PNG at 150 dpi.
+    """
+    target = fig
+    while isinstance(target, SubFigure):
+        target = target.figure
+    assert isinstance(target, Figure)
+    if str(path).lower().endswith(".png"):
+        target.savefig(path, dpi=150)
+    else:
+        target.savefig(path)
 
 
 def fig5(
@@ -186,7 +257,8 @@ def fig5(
     params: Parameters | None = None,
     step_deg: float = 1.0,
     plane: Plane | None = None,
-) -> Figure:
+    fig: FigureLike | None = None,
+) -> FigureLike:
     """Fig. 5: -Re of the LQR closed-loop poles of every mode over (0, pi)^2."""
     plane = sub.model.plane() if plane is None else plane
     t = np.radians(np.arange(step_deg / 2, 180, step_deg))
@@ -194,7 +266,7 @@ def fig5(
     g = maps.closed_loop_modes_grid(sub, T2, T3, params, plane=plane)
     lines = singular_lines(sub, params, plane=plane)
     m = sub.n_elastic
-    fig = Figure(figsize=(5.5 * m, 4.6), layout="constrained")
+    fig = figure_for(fig, (5.5 * m, 4.6))
     axes = np.atleast_1d(fig.subplots(1, m))
     for i, ax in enumerate(axes):
         val = -g["real"][..., i]
@@ -231,11 +303,12 @@ def fig7(
     params: Parameters | None = None,
     law: str = "structured",
     plane: Plane | None = None,
-) -> Figure:
+    fig: FigureLike | None = None,
+) -> FigureLike:
     """Fig. 7: simulated 10 deg step of the subsystem's first joint at named configurations."""
     plane = sub.model.plane() if plane is None else plane
     joint = sub.joints[0]
-    fig = Figure(figsize=(5.5 * len(points), 6.5), layout="constrained")
+    fig = figure_for(fig, (5.5 * len(points), 6.5))
     axes = fig.subplots(2, len(points), sharex=True, squeeze=False)
     for col, (name, (t2, t3)) in enumerate(points.items()):
         th = plane.theta(math.radians(t2), math.radians(t3))
@@ -270,11 +343,11 @@ def fig7(
     return fig
 
 
-def step_figure(resp, ident=None) -> Figure:  # type: ignore[no-untyped-def]
+def step_figure(resp, ident=None, fig: FigureLike | None = None) -> FigureLike:  # type: ignore[no-untyped-def]
     """The stepped joint and the deflections of one simulated step (a StepResponse)."""
     sub = resp.loop.sub
     joint = sub.joints[resp.joint]
-    fig = Figure(figsize=(7, 5.5), layout="constrained")
+    fig = figure_for(fig, (7, 5.5))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     ax1.plot(resp.t, np.degrees(resp.stepped), color="k")
     ax1.set_ylabel(f"{_tex(joint)} [deg]")
@@ -305,7 +378,8 @@ def fig6(
     theta2_limits_deg: tuple[float, float] = (-180.0, 180.0),
     theta3_limits_deg: tuple[float, float] = (-180.0, 180.0),
     plane: Plane | None = None,
-) -> Figure:
+    fig: FigureLike | None = None,
+) -> FigureLike:
     """Fig. 6: Cartesian singular lines and controllable subspaces, both elbow branches.
 
     Solid: the workspace boundary (image of the boundary of the joint-limit
@@ -319,7 +393,7 @@ def fig6(
     par = model.Params() if params is None else params
     lines = singular_lines(sub, par, plane=plane)
     names = branches(plane)
-    fig = Figure(figsize=(11, 5.6), layout="constrained")
+    fig = figure_for(fig, (11, 5.6))
     axes = fig.subplots(1, 2)
     lo2, hi2 = np.radians(theta2_limits_deg)
     lo3, hi3 = np.radians(theta3_limits_deg)
@@ -368,11 +442,13 @@ def fig6(
     return fig
 
 
-def simulation_figure(res, subsystem: str | None = None) -> Figure:  # type: ignore[no-untyped-def]
+def simulation_figure(  # type: ignore[no-untyped-def]
+    res, subsystem: str | None = None, fig: FigureLike | None = None
+) -> FigureLike:
     """Joint angles, elastic coordinates and energy of a simulated run (SimulationResult)."""
     model = res.model
     nj = len(model.joints)
-    fig = Figure(figsize=(8, 7), layout="constrained")
+    fig = figure_for(fig, (8, 7))
     ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
     for i, j in enumerate(model.joints):
         ax1.plot(res.t, np.degrees(res.q[:, i]), label=j)
@@ -393,7 +469,9 @@ def simulation_figure(res, subsystem: str | None = None) -> Figure:  # type: ign
     return fig
 
 
-def shaper_curves(zeta: float = 0.05, vtol: float = 0.05) -> Figure:
+def shaper_curves(
+    zeta: float = 0.05, vtol: float = 0.05, fig: FigureLike | None = None
+) -> FigureLike:
     """Residual vibration V against omega / omega_m for ZV, ZVD, EI, 2-hump and 3-hump EI.
 
     Left: undamped shapers on an undamped mode; right: shapers designed for
@@ -402,7 +480,7 @@ def shaper_curves(zeta: float = 0.05, vtol: float = 0.05) -> Figure:
     from . import shaping
 
     r = np.linspace(0.2, 1.8, 1601)
-    fig = Figure(figsize=(11, 4.4), layout="constrained")
+    fig = figure_for(fig, (11, 4.4))
     axes = fig.subplots(1, 2, sharey=True)
     for ax, z in zip(axes, (0.0, zeta)):
         for kind in ("zv", "zvd", "ei", "ei2", "ei3"):
@@ -424,14 +502,16 @@ def shaper_curves(zeta: float = 0.05, vtol: float = 0.05) -> Figure:
 
 
 def shaping_points(
-    studies: dict[str, dict[str, dict[str, list[float]]]], lost: dict[str, int]
-) -> Figure:
+    studies: dict[str, dict[str, dict[str, list[float]]]],
+    lost: dict[str, int],
+    fig: FigureLike | None = None,
+) -> FigureLike:
     """Residual vibration of the lost mode after the shaped step, against the frequency error.
 
     ``studies[point][kind]`` from :func:`flexmodel.shaped.mismatch_study`;
     ``lost[point]`` the mode the point's nearby line makes uncontrollable.
     """
-    fig = Figure(figsize=(5.5 * len(studies), 4.4), layout="constrained")
+    fig = figure_for(fig, (5.5 * len(studies), 4.4))
     axes = np.atleast_1d(fig.subplots(1, len(studies), sharey=True))
     for ax, (point, st) in zip(axes, studies.items()):
         mode = f"mode {lost[point]}"
@@ -447,10 +527,15 @@ def shaping_points(
     return fig
 
 
-def motion_figure(runs: Mapping[str, Any], sub: Subsystem, plane: Plane | None = None) -> Figure:
+def motion_figure(
+    runs: Mapping[str, Any],
+    sub: Subsystem,
+    plane: Plane | None = None,
+    fig: FigureLike | None = None,
+) -> FigureLike:
     """Mode amplitudes along simulated moves (MotionRun objects), and their paths on the lines."""
     plane = sub.model.plane() if plane is None else plane
-    fig = Figure(figsize=(12, 5), layout="constrained")
+    fig = figure_for(fig, (12, 5))
     ax_l, ax_r = fig.subplots(1, 2)
     for ln in singular_lines(sub, plane=plane):
         for a, b in ln.pieces():

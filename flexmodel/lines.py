@@ -14,7 +14,7 @@ import numpy as np
 
 from .continuation import wrap
 
-__all__ = ["Line", "distance_to_lines", "nearest_point", "lines_json"]
+__all__ = ["Line", "distance_to_lines", "nearest_point", "nearest_segment", "lines_json"]
 
 TWO_PI = 2 * math.pi
 
@@ -90,12 +90,16 @@ def distance_to_lines(
     return nearest_point(lines, theta2, theta3, mode)[0]
 
 
-def nearest_point(
+def nearest_segment(
     lines: list[Line], a: float, b: float, mode: int | None = None
-) -> tuple[float, float, float, int]:
-    """(distance, a*, b*, mode) of the nearest point of the polylines on the torus [rad]."""
-    best = (math.inf, math.nan, math.nan, 0)
-    for ln in lines:
+) -> tuple[float, int, int, float]:
+    """(distance, line index, segment k, t in [0, 1]) of the nearest polyline point on the torus.
+
+    The point is ``P[k] + t (P[k+1] - P[k])`` of line ``lines[index]``;
+    ``(inf, -1, -1, nan)`` if no line (of ``mode``) is given.
+    """
+    best = (math.inf, -1, -1, math.nan)
+    for i, ln in enumerate(lines):
         if mode is not None and ln.mode != mode:
             continue
         da = np.asarray(wrap(ln.theta2 - a))
@@ -107,10 +111,21 @@ def nearest_point(
         d = np.hypot(a0 + t * sa, b0 + t * sb)
         k = int(np.argmin(d))
         if d[k] < best[0]:
-            pa = float(wrap(a + a0[k] + t[k] * sa[k]))
-            pb = float(wrap(b + b0[k] + t[k] * sb[k]))
-            best = (float(d[k]), pa, pb, ln.mode)
+            best = (float(d[k]), i, k, float(t[k]))
     return best
+
+
+def nearest_point(
+    lines: list[Line], a: float, b: float, mode: int | None = None
+) -> tuple[float, float, float, int]:
+    """(distance, a*, b*, mode) of the nearest point of the polylines on the torus [rad]."""
+    d, i, k, t = nearest_segment(lines, a, b, mode)
+    if i < 0:
+        return (math.inf, math.nan, math.nan, 0)
+    ln = lines[i]
+    pa = float(wrap(ln.theta2[k] + t * (ln.theta2[k + 1] - ln.theta2[k])))
+    pb = float(wrap(ln.theta3[k] + t * (ln.theta3[k + 1] - ln.theta3[k])))
+    return (d, pa, pb, ln.mode)
 
 
 def lines_json(lines: list[Line]) -> list[dict[str, object]]:

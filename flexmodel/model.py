@@ -349,18 +349,39 @@ class Subsystem:
         )
 
     def to_statespace(
-        self, config: Config, params: Parameters | None = None, output: str = "state"
+        self,
+        config: Config,
+        params: Parameters | None = None,
+        output: str = "state",
     ) -> Any:
-        """The model of Eq. (9)-(10) as a ``control.StateSpace`` (needs python-control).
+        """The torque plant as a ``control.StateSpace``, named (needs python-control).
 
-        ``output="state"`` gives ``y = z``; ``output="moments"`` the root
-        bending moments ``moment_names`` [N m], ``y = [0, Y] z``.  States are
-        named ``d<coordinate>`` then ``<coordinate>``, inputs ``tau_<joint>``.
+        The model of Eq. (9)-(10): joint torques in, the elastic coordinates
+        of the clamped problem as states.  The design plant of the
+        controllers (Eq. (13) with the servo and the velocity command as a
+        state) is :func:`flexmodel.control.design_statespace`; their state
+        orders side by side:
+
+        ==========  ============================================  ==========================
+        plant       states, in order                              inputs
+        ==========  ============================================  ==========================
+        ``torque``  ``d<e>`` for each elastic coordinate ``e``,    ``tau_<joint>`` [N m]
+                    then ``<e>`` (``z = [e'; e]``, 2 m states)
+        ``design``  ``<q>`` for every coordinate (joints, then     ``v_<joint>`` [rad/s^2]
+                    elastic), then ``d<q>``, then ``u_<joint>``
+                    (``x = [q; q'; u]``, 2 nq + nj states)
+        ==========  ============================================  ==========================
+
+        ``output="state"`` gives ``y = z`` (named as the states);
+        ``output="moments"`` the root bending moments ``moment_names`` [N m],
+        ``y = [0, Y] z``.
         """
         try:
             import control
         except ImportError as exc:  # pragma: no cover - depends on the environment
             raise ImportError("to_statespace needs python-control: pip install control") from exc
+        if output not in ("state", "moments"):
+            raise ConfigurationError(f"output must be 'state' or 'moments', got {output!r}")
         mats = self.matrices(config, params)
         A, B = mats["A"], mats["B"]
         m = self.n_elastic
@@ -368,11 +389,9 @@ class Subsystem:
         if output == "state":
             C = np.eye(2 * m)
             outputs = [f"d{c}" for c in elastic] + list(elastic)
-        elif output == "moments":
+        else:
             C = np.hstack([np.zeros((len(self.moment_names), m)), mats["Y"]])
             outputs = [n.replace(" ", "_") for n in self.moment_names]
-        else:
-            raise ConfigurationError(f"output must be 'state' or 'moments', got {output!r}")
         D = np.zeros((C.shape[0], B.shape[1]))
         return control.ss(
             A,

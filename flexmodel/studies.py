@@ -336,9 +336,7 @@ def sweep(
     shape = [len(ax) for ax in axes]
     order = snake_order(shape)
     flat = {t: i for i, t in enumerate(itertools.product(*(range(n) for n in shape)))}
-    sets = [
-        (flat[t], {nm: float(axes[k][t[k]]) for k, nm in enumerate(names)}) for t in order
-    ]
+    sets = [(flat[t], {nm: float(axes[k][t[k]]) for k, nm in enumerate(names)}) for t in order]
     size = chunk_size_for(len(sets)) if chunk_size is None else chunk_size
     chunks = [sets[k : k + size] for k in range(0, len(sets), size)]
     model_ref = model.origin.replace("shipped:", "")

@@ -21,20 +21,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from matplotlib.figure import Figure
 
+from .figures import FigureLike, figure_for
 from .vsmfc import Scenario, scenario
 
 __all__ = ["fig_step", "fig_disturbance", "fig_robustness", "fig_chattering"]
 
 _DEG = 180.0 / math.pi
-
-
-def _figure(fig: Figure | None, size: tuple[float, float]) -> Figure:
-    if fig is None:
-        return Figure(figsize=size, layout="constrained")
-    fig.clear()
-    return fig
 
 
 def _check(sc: Scenario, name: str) -> Scenario:
@@ -45,10 +38,10 @@ def _check(sc: Scenario, name: str) -> Scenario:
     return sc
 
 
-def fig_step(sc: Scenario | None = None, fig: Figure | None = None) -> Figure:
+def fig_step(sc: Scenario | None = None, fig: FigureLike | None = None) -> FigureLike:
     """Tip step: the reference model, the VSMFC and the LQR on the full model."""
     sc = _check(scenario("step") if sc is None else sc, "step")
-    fig = _figure(fig, (8.0, 6.0))
+    fig = figure_for(fig, (8.0, 6.0))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     vs, lq = sc.run("vsmfc"), sc.run("lqr")
     ax1.plot(vs.t, vs.reference * _DEG, "k--", lw=1.2, label="reference model")
@@ -70,10 +63,10 @@ def fig_step(sc: Scenario | None = None, fig: Figure | None = None) -> Figure:
     return fig
 
 
-def fig_disturbance(sc: Scenario | None = None, fig: Figure | None = None) -> Figure:
+def fig_disturbance(sc: Scenario | None = None, fig: FigureLike | None = None) -> FigureLike:
     """Matched disturbance: tip error after a hub torque step, and the torques."""
     sc = _check(scenario("disturbance") if sc is None else sc, "disturbance")
-    fig = _figure(fig, (8.0, 6.0))
+    fig = figure_for(fig, (8.0, 6.0))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     colors = {"vsmfc": "tab:blue", "vsmfc phi=0": "tab:green", "lqr": "tab:red"}
     labels = {
@@ -104,10 +97,10 @@ def fig_disturbance(sc: Scenario | None = None, fig: Figure | None = None) -> Fi
     return fig
 
 
-def fig_robustness(sc: Scenario | None = None, fig: Figure | None = None) -> Figure:
+def fig_robustness(sc: Scenario | None = None, fig: FigureLike | None = None) -> FigureLike:
     """Payload from 0.5 to 2 times nominal (unmatched): tip and tracking error."""
     sc = _check(scenario("payload") if sc is None else sc, "payload")
-    fig = _figure(fig, (11.0, 5.0))
+    fig = figure_for(fig, (11.0, 5.0))
     ax1, ax2 = fig.subplots(1, 2)
     names = [n for n, _ in sc.runs if n.startswith("vsmfc")]
     cmap = [
@@ -134,10 +127,10 @@ def fig_robustness(sc: Scenario | None = None, fig: Figure | None = None) -> Fig
     return fig
 
 
-def fig_chattering(sc: Scenario | None = None, fig: Figure | None = None) -> Figure:
+def fig_chattering(sc: Scenario | None = None, fig: FigureLike | None = None) -> FigureLike:
     """Torque with the sign law and with the boundary layer; truncated-mode tip motion."""
     sc = _check(scenario("chattering") if sc is None else sc, "chattering")
-    fig = _figure(fig, (11.0, 6.5))
+    fig = figure_for(fig, (11.0, 6.5))
     axes = fig.subplots(2, 2)
     a, b = sc.run("phi"), sc.run("phi=0")
     lab_a = rf"$\Phi$ = {sc.design.phi:.3g} N m s"

@@ -254,6 +254,23 @@ def test_control_statespace_export():
     sys = H.to_statespace((0.2, 0.7), output="moments")
     assert isinstance(sys, control.StateSpace)
     assert sys.nstates == 4 and sys.ninputs == 1 and sys.noutputs == 2
+    torque = H.to_statespace((0.2, 0.7))
+    assert torque.state_labels == ["dw2", "dw3", "w2", "w3"]
+    assert torque.input_labels == ["tau_theta1"]
+
+
+def test_design_plant_statespace_names_its_states():
+    control = pytest.importorskip("control")
+    from flexmodel.control import design_plant, design_statespace
+
+    sys = design_statespace(H, (0.2, 0.7))
+    assert isinstance(sys, control.StateSpace)
+    assert sys.state_labels == ["theta1", "w2", "w3", "dtheta1", "dw2", "dw3", "u_theta1"]
+    assert sys.input_labels == ["v_theta1"] and sys.output_labels == sys.state_labels
+    A, B = design_plant(H, (0.2, 0.7))
+    assert np.array_equal(sys.A, A) and np.array_equal(sys.B, B)
+    # the physics of the labels: theta1' is the state dtheta1; v drives the command u only
+    assert sys.A[0, 3] == 1.0 and np.all(sys.B[:6] == 0) and sys.B[6, 0] == 1.0
 
 
 def test_configuration_forms_agree(rng):

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 from conftest import MODEL, ROOT
 from independent.chain_reference import ChainReference
+from independent.nearest import brute_force_distance
 
 from flexmodel import studies
 from flexmodel.lines import distance_to_lines
@@ -51,40 +51,13 @@ def test_warm_lines_equal_cold_lines():
         assert max(d) < 1e-5  # the same curves (chord error of the polylines)
 
 
-def _brute_force_distance(ref, a0, b0, half=3.0, h=0.1, sample=0.1):
-    """Nearest root of the reference's det C2 to (a0, b0) [rad], by cuts of both kinds.
-
-    Cuts of fixed a and of fixed b, ``h`` deg apart over +-``half`` deg; on
-    each, det C2 is sampled every ``sample`` deg over the same window and every
-    sign change refined by brentq.  Cuts of both kinds keep the samples of any
-    line direction at most ``h * sqrt(2)`` apart along it.
-    """
-    from scipy.optimize import brentq
-
-    offs = np.radians(np.arange(-half, half + 1e-9, h))
-    grid = np.radians(np.arange(-half, half + 1e-9, sample))
-    best = math.inf
-    for axis in (0, 1):
-        for off in offs:
-
-            def det(x, off=off, axis=axis):
-                a, b = (a0 + off, b0 + x) if axis == 0 else (a0 + x, b0 + off)
-                return ref.det_c2([0.0, a, b], "horizontal")
-
-            v = np.array([det(x) for x in grid])
-            for k in np.flatnonzero(np.sign(v[:-1]) * np.sign(v[1:]) < 0):
-                x = brentq(det, grid[k], grid[k + 1], xtol=1e-13)
-                best = min(best, math.hypot(off, x))
-    return best
-
-
 def test_distance_against_an_independent_nearest_point(serial):
     row = next(r for r in serial.rows if r["theta2_deg"] == -10.0)
     ref = ChainReference(
         ROOT / "robots" / "flebot2.toml", params={"m3": row["m3"], "GJ2": row["GJ2"]}
     )
     assert ref.joints == ["theta1", "theta2", "theta3"]
-    best = _brute_force_distance(ref, math.radians(-10.0), math.radians(41.0))
+    best = brute_force_distance(ref, math.radians(-10.0), math.radians(41.0))
     # brute force >= true distance, by at most (0.1 deg * sqrt 2)^2 / (2 d) plus curvature
     assert 0 <= math.degrees(best) - row["distance_deg"] < 0.02
     assert row["nearest_mode"] == 1 and row["subspaces_theta3_negative"] == 4
