@@ -748,6 +748,7 @@ def _cmd_sweep(args: argparse.Namespace, model: Model) -> int:
     res = studies.sweep(
         model, vary, at, args.subsystem, scheduler=args.scheduler, workers=args.workers,
         warm=not args.cold, distributed=not args.serial, progress=not args.quiet,
+        step_deg=args.step,
     )  # fmt: skip
     paths = studies.write_outputs(res, out, model.plane().vary)
     summary = {
@@ -1341,6 +1342,8 @@ def build_parser(model: Model | None = None) -> argparse.ArgumentParser:
     )
     p.add_argument("--serial", action="store_true", help="no Dask")
     p.add_argument("--cold", action="store_true", help="no warm starts")
+    p.add_argument("--step", type=float, default=0.5, metavar="DEG",
+                   help="largest spacing of the lines' points (default 0.5; distances are exact)")  # fmt: skip
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--quiet", action="store_true")
     _add_subsystem(p, model)

@@ -52,9 +52,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .continuation import CurveSystem, curve_tangent, project, wrap
+from .continuation import curve_tangent, wrap
 from .errors import ConfigurationError, NumericalError
-from .lines import Line, nearest_point, nearest_segment
+from .lines import Line, foot_point, nearest_point, nearest_segment
 from .model import Model, Plane, Subsystem
 from .params import Parameters
 from .singular import clear_cache, labelled_system, singular_lines
@@ -79,50 +79,6 @@ class Clearance:
     distance_deg: float
     foot_deg: tuple[float, float]
     gradient: dict[str, float]
-
-
-def _foot(
-    sys_: CurveSystem, ln: Line, k: int, t: float, c: np.ndarray, p: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """The exact foot point on the curve near point ``t`` of segment ``k`` of ``ln``.
-
-    Returns the curve's unknowns there and the image of ``c`` (on the torus)
-    nearest to it.
-    """
-    U = ln.unknowns
-    if U is None:
-        raise ConfigurationError("the lines carry no unknowns: trace them with singular_lines")
-    x0 = U[k] + t * (U[k + 1] - U[k])
-    c = x0[:2] - np.asarray(wrap(x0[:2] - c))  # the image of c nearest the foot
-    seg = U[k + 1, :2] - U[k, :2]
-    X, ok = project(sys_, x0[None], (seg / np.linalg.norm(seg))[None], p)
-    if not ok[0]:
-        raise NumericalError("could not project the nearest polyline point onto the line")
-    x = X[0]
-    T = curve_tangent(np.array(sys_.J(x, p)))
-    t0 = T[:2] / np.linalg.norm(T[:2])
-
-    def at(s: float) -> tuple[np.ndarray, float]:
-        Y, ok = project(sys_, (x + s * T)[None], t0[None], p)
-        if not ok[0]:
-            raise NumericalError("the foot-point iteration left the line")
-        y = Y[0]
-        ty = curve_tangent(np.array(sys_.J(y, p)), T)
-        return y, float(np.dot(ty[:2], y[:2] - c) / np.linalg.norm(ty[:2]))
-
-    s0, (y0, g0) = 0.0, (x, float(np.dot(t0, x[:2] - c)))
-    if abs(g0) <= 1e-12:
-        return y0, c
-    s1 = -g0
-    y1, g1 = at(s1)
-    for _ in range(30):
-        if abs(g1) <= 1e-12:
-            return y1, c
-        if g1 == g0:
-            break
-        s0, s1, g0 = s1, s1 - g1 * (s1 - s0) / (g1 - g0), g1
-        y1, g1 = at(s1)
-    raise NumericalError("the foot point on the line did not converge")
 
 
 @dataclass
@@ -169,7 +125,7 @@ def clearances(
         c = np.radians([a_deg, b_deg])
         for mode in sorted({ln.mode for ln in lines}):
             d, i, k, t = nearest_segment(lines, c[0], c[1], mode)
-            x, cc = _foot(sys_, lines[i], k, t, c, p)
+            x, cc = foot_point(sys_, lines[i], k, t, c, p)
             r = x[:2] - cc
             dist = float(np.hypot(*r))
             if not dist > 1e-9:

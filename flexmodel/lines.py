@@ -12,9 +12,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .continuation import wrap
+from .continuation import CurveSystem, curve_tangent, project, wrap
+from .errors import NumericalError
 
-__all__ = ["Line", "distance_to_lines", "nearest_point", "nearest_segment", "lines_json"]
+__all__ = [
+    "Line",
+    "distance_to_lines",
+    "nearest_point",
+    "nearest_segment",
+    "foot_point",
+    "exact_nearest",
+    "lines_json",
+]
 
 TWO_PI = 2 * math.pi
 
@@ -126,6 +135,75 @@ def nearest_point(
     pa = float(wrap(ln.theta2[k] + t * (ln.theta2[k + 1] - ln.theta2[k])))
     pb = float(wrap(ln.theta3[k] + t * (ln.theta3[k + 1] - ln.theta3[k])))
     return (d, pa, pb, ln.mode)
+
+
+def foot_point(
+    sys_: CurveSystem, ln: Line, k: int, t: float, c: np.ndarray, p: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The exact foot point on the curve of ``c`` near point ``t`` of segment ``k`` of ``ln``.
+
+    ``sys_``: the curve system ``ln`` was traced on (``ln.unknowns`` its
+    rows), ``c``: the plane's two angles [rad], ``p``: the parameter vector.
+    The polyline point is projected onto the curve and moved along it by
+    secant steps until the curve's tangent is orthogonal to ``x - c`` (to
+    1e-12 rad).  Returns the curve's unknowns ``x`` there and the image of
+    ``c`` on the torus nearest to it (``|x[:2] - c|`` is the distance).
+
+    Raises
+    ------
+    NumericalError
+        If the projection or the secant iteration fails.
+    """
+    U = ln.unknowns
+    if U is None:
+        raise ValueError("the line carries no unknowns: trace it with singular_lines")
+    x0 = U[k] + t * (U[k + 1] - U[k])
+    c = x0[:2] - np.asarray(wrap(x0[:2] - c))  # the image of c nearest the foot
+    seg = U[k + 1, :2] - U[k, :2]
+    X, ok = project(sys_, x0[None], (seg / np.linalg.norm(seg))[None], p)
+    if not ok[0]:
+        raise NumericalError("could not project the nearest polyline point onto the line")
+    x = X[0]
+    T = curve_tangent(np.array(sys_.J(x, p)))
+    t0 = T[:2] / np.linalg.norm(T[:2])
+
+    def at(s: float) -> tuple[np.ndarray, float]:
+        Y, ok = project(sys_, (x + s * T)[None], t0[None], p)
+        if not ok[0]:
+            raise NumericalError("the foot-point iteration left the line")
+        y = Y[0]
+        ty = curve_tangent(np.array(sys_.J(y, p)), T)
+        return y, float(np.dot(ty[:2], y[:2] - c) / np.linalg.norm(ty[:2]))
+
+    s0, (y0, g0) = 0.0, (x, float(np.dot(t0, x[:2] - c)))
+    if abs(g0) <= 1e-12:
+        return y0, c
+    s1 = -g0
+    y1, g1 = at(s1)
+    for _ in range(30):
+        if abs(g1) <= 1e-12:
+            return y1, c
+        if g1 == g0:
+            break
+        s0, s1, g0 = s1, s1 - g1 * (s1 - s0) / (g1 - g0), g1
+        y1, g1 = at(s1)
+    raise NumericalError("the foot point on the line did not converge")
+
+
+def exact_nearest(
+    sys_: CurveSystem, lines: list[Line], a: float, b: float, p: np.ndarray, mode: int | None = None
+) -> tuple[float, int, np.ndarray]:
+    """(distance [rad], line index, unknowns at the foot) of the nearest point on the curves.
+
+    The nearest polyline point (:func:`nearest_segment`) refined to the
+    exact foot point on the curve (:func:`foot_point`): free of the
+    polyline's chord error.  ``(inf, -1, empty)`` if no line (of ``mode``).
+    """
+    _, i, k, t = nearest_segment(lines, a, b, mode)
+    if i < 0:
+        return math.inf, -1, np.empty(0)
+    x, c = foot_point(sys_, lines[i], k, t, np.array([a, b]), p)
+    return float(np.hypot(*(x[:2] - c))), i, x
 
 
 def lines_json(lines: list[Line]) -> list[dict[str, object]]:

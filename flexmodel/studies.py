@@ -3,7 +3,8 @@
 For every parameter set of a grid, :func:`sweep` evaluates the frequencies at
 given configurations, traces every singular line, and reports the distance
 (deg, on the torus of the plane) from each configuration to the nearest line
-and that line's mode, the number of controllable subspaces per elbow branch
+-- at the exact foot point on the curve (:func:`flexmodel.lines.exact_nearest`),
+so not limited by the polyline's spacing -- and that line's mode, the number of controllable subspaces per elbow branch
 and the smallest sigma_min/sigma_max of Gc on a grid.
 
 * **Warm starts.** The grid is walked in boustrophedon order (neighbouring
@@ -44,7 +45,8 @@ import numpy as np
 
 from .continuation import densify, project, trace_curve, wrap
 from .errors import ConfigurationError, NumericalError
-from .lines import Line, nearest_point
+from .lines import Line, exact_nearest, nearest_point
+from .modal import batch_matrices, clamped_batch
 from .model import Model, load_model
 from .singular import labelled_system, roots_on_cut, singular_lines
 
@@ -183,11 +185,17 @@ def warm_lines(sub, params, previous: Sequence[Line], plane=None, step_deg: floa
             arr = _retrace_line(sys_, sub, ln, params, plane, p, trace_step, step)
         if arr is None:
             return None
-        # the labelled eigenvalue is still the line's mode
-        mo = sub.modes(plane.theta(arr[0, 0], arr[0, 1]), params)
-        if abs(mo.clamped_rad_s[ln.mode - 1] ** 2 - arr[0, 2]) > 1e-8 * arr[0, 2]:
-            return None
         out.append(Line(ln.mode, arr[:, 0], arr[:, 1], True, ln.names, arr))
+    # the labelled eigenvalue of each line is still its mode's (one batch)
+    if out:
+        th = np.array([plane.theta(ln.theta2[0], ln.theta3[0]) for ln in out])
+        M, K = batch_matrices(sub, th, p)
+        nj = sub.n_joints
+        lam, _ = clamped_batch(M[:, nj:, nj:], K[:, nj:, nj:])
+        for j, ln in enumerate(out):
+            lab = ln.unknowns[0, 2]  # type: ignore[index]
+            if abs(lam[j, ln.mode - 1] - lab) > 1e-8 * abs(lab):
+                return None
     for free, cut in CHECK_CUTS:
         roots = roots_on_cut(sub, plane, free, cut, p, 721)
         axis = 1 - free  # the fixed angle
@@ -241,12 +249,14 @@ def _evaluate_chunk(
     model = load_model(model_ref)
     sub = model.subsystem(sub_name)
     plane = model.plane()
+    sys_ = labelled_system(sub, plane)
     g = np.linspace(-math.pi, math.pi, 61)
     G2, G3 = np.meshgrid(g, g, indexing="ij")
     out = []
     previous: list[Line] | None = None
     for idx, values in sets:
         par = model.Params().with_values(values)
+        p = par.vector()
         lines = None
         if warm and previous is not None:
             lines = warm_lines(sub, par, previous, plane, step_deg)
@@ -267,6 +277,11 @@ def _evaluate_chunk(
         for a_deg, b_deg in at:
             a, b = math.radians(a_deg), math.radians(b_deg)
             d, _, _, mode = nearest_point(lines, a, b)
+            try:  # the exact foot point on the curve, free of the polyline's chord error
+                d_exact, i_line, _ = exact_nearest(sys_, lines, a, b, p)
+                d, mode = d_exact, lines[i_line].mode
+            except NumericalError:
+                pass  # keep the polyline distance (within step^2 * curvature / 8)
             mo = sub.modes(plane.theta(a, b), par)
             r = dict(row)
             r.update(
@@ -307,7 +322,7 @@ def sweep(
     distributed: bool = True,
     progress: bool = True,
     chunk_size: int | None = None,
-    step_deg: float = 0.2,
+    step_deg: float = 0.5,
 ) -> SweepResult:
     """Evaluate every parameter set of the grid ``vary`` (see the module docstring).
 
@@ -318,7 +333,8 @@ def sweep(
     is walked in boustrophedon order (:func:`snake_order`) and cut into
     chunks of ``chunk_size`` consecutive sets (default
     :func:`chunk_size_for`); ``step_deg`` is the largest
-    spacing of the traced lines' points [deg].
+    spacing of the traced lines' points [deg] (the distances are computed at
+    the exact foot point on the curve, whatever the spacing).
     """
     if len(model.configuration) != 2:
         raise ConfigurationError(

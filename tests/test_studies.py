@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from conftest import MODEL, ROOT
 from independent.chain_reference import ChainReference
@@ -70,3 +71,38 @@ def test_bad_vary():
         studies.parse_vary(["mass=0.1:0.2:3"], MODEL)
     with pytest.raises(Exception, match="m3 must be > 0 kg"):
         studies.parse_vary(["m3=-1:0.2:3"], MODEL)
+
+
+def test_snake_order_visits_every_set_by_single_steps():
+    shape = (3, 4, 2)
+    order = studies.snake_order(shape)
+    assert len(order) == len(set(order)) == 3 * 4 * 2
+    for u, v in zip(order, order[1:]):
+        assert sum(abs(x - y) for x, y in zip(u, v)) == 1  # one step of one axis
+
+
+def test_warm_start_across_a_reconnection_falls_back_to_cold():
+    # between m3 = 0.385 and 0.39 kg (GJ2 = 30 N m^2) the lines reconnect: the
+    # warm start must refuse (a wrong warm start would keep the old topology)
+    p0, p1 = MODEL.params(m3=0.385, GJ2=30.0), MODEL.params(m3=0.39, GJ2=30.0)
+    clear_cache()
+    cold = singular_lines(H, p1)
+    before = singular_lines(H, p0)
+
+    def length(lines, mode):
+        return sum(
+            np.hypot(np.diff(ln.theta2), np.diff(ln.theta3)).sum()
+            for ln in lines
+            if ln.mode == mode
+        )
+
+    assert length(cold, 1) > 1.2 * length(before, 1)  # the mode-1 lines did reconnect
+    warm = studies.warm_lines(H, p1, before)
+    if warm is not None:  # accepted only if it found the same curves
+        assert sorted(ln.mode for ln in warm) == sorted(ln.mode for ln in cold)
+        for ln in cold:
+            d = [
+                distance_to_lines(warm, a, b, ln.mode)
+                for a, b in zip(ln.theta2[::25], ln.theta3[::25])
+            ]
+            assert max(d) < 1e-5
