@@ -202,3 +202,18 @@ def test_vectorised_assignment_equals_control(rng):
     ref, got = assign_modes(P, S), maps._assign_modes(P, S)
     for k in ref:
         np.testing.assert_array_equal(got[k], ref[k])
+
+
+def test_bench_runs_without_python_control(monkeypatch):
+    """`flexmodel bench` needs no python-control: its naive baselines are numpy and scipy."""
+    import sys
+
+    from flexmodel import bench
+
+    monkeypatch.setitem(sys.modules, "control", None)  # import control -> ImportError
+    res = bench.run(repeats=1, quick=True)
+    for key in ("sigma_horizontal", "sigma_vertical", "poles_lqr"):
+        assert res[key]["naive_configs_per_s"] > 0 and res[key]["library_configs_per_s"] > 0
+    # the naive and the library results agree (the benchmark compares the same numbers)
+    assert res["sigma_horizontal"]["max_diff_rel_sigma_max"] < 1e-12
+    assert res["poles_lqr"]["max_diff_rel"] < 1e-8
