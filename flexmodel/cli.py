@@ -737,9 +737,21 @@ def _cmd_sensitivity(args: argparse.Namespace, model: Model) -> int:
     return 0
 
 
+def _two_angle_model(model: Model, command: str) -> None:
+    if len(model.configuration) != 2:
+        raise ConfigurationError(
+            f"{command} works on models whose configuration is a plane of two angles; model "
+            f"{model.name} depends on {len(model.configuration)} "
+            f"({', '.join(model.configuration) or 'none'}), and {command} does not take slices"
+        )
+
+
 def _cmd_sweep(args: argparse.Namespace, model: Model) -> int:
     from . import studies
 
+    _two_angle_model(model, "sweep")
+    if not (math.isfinite(args.step) and 0 < args.step <= 2):
+        raise ConfigurationError(f"--step must be in (0, 2] deg, got {args.step}")
     vary = studies.parse_vary(args.vary_param or [], model)
     at = [_pair(a, "--at", model.plane().vary) for a in (args.at_config or [])]
     if not at:
@@ -771,11 +783,8 @@ def _cmd_sweep(args: argparse.Namespace, model: Model) -> int:
 def _cmd_design(args: argparse.Namespace, model: Model) -> int:
     from . import design
 
+    _two_angle_model(model, "design")
     plane = model.plane()
-    if len(plane.vary) != 2:
-        raise ConfigurationError(
-            "design needs a model whose configuration is a plane of two angles"
-        )
     keep = [_pair(a, "--keep-clear", plane.vary) for a in (args.keep_clear or [])]
     if not keep:
         raise ConfigurationError("give at least one --keep-clear A,B [deg]")
@@ -994,8 +1003,11 @@ def _cmd_figures(args: argparse.Namespace, model: Model) -> int:
                 raise ConfigurationError("figure 7 needs configurations: --at NAME=A,B")
             fig = figures.fig7(sub, points, params, plane=plane)
         written += figures.save(fig, out, f"fig{n}", tuple(args.format or ("png", "svg")))
-    for path in written:
-        print(path)
+    if args.json:
+        print(json.dumps({"files": [str(p) for p in written]}))
+    else:
+        for path in written:
+            print(path)
     return 0
 
 

@@ -63,6 +63,9 @@ from .studies import snake_order, warm_lines
 __all__ = ["Clearance", "DesignResult", "clearances", "design", "parse_bounds"]
 
 DEG = 180.0 / math.pi
+#: A margin counts as met when every distance is at least ``margin - MET_TOL`` [deg]
+#: (the optimiser meets its constraints to about 1e-8 deg).
+MET_TOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -279,10 +282,25 @@ def design(
     [SI units]; ``margin_deg``: keep every configuration at least this far
     from every line at the least change, else maximise the smallest distance;
     ``grid``: points per parameter of the starting scan (default 5 for up to
-    two parameters, 3 for three, none beyond).
+    two parameters, 3 for three, none beyond; 0: start at the nominal
+    values, clipped to the bounds).
+
+    A margin counts as met when every distance, re-checked on lines traced
+    afresh, is at least ``margin_deg - MET_TOL``.  If it cannot be met the
+    result is the max-min design (the largest smallest distance within the
+    bounds) with ``met = False``.
+
+    Raises
+    ------
+    ConfigurationError
+        Bad input, a subsystem without singular lines on a plane of two
+        angles, or a configuration that is on a line at every starting point.
+    NumericalError
+        If no starting point could be evaluated for numerical reasons.
     """
     t_start = time.perf_counter()
     plane = sub.model.plane() if plane is None else plane
+    labelled_system(sub, plane)  # a single-input subsystem on a plane of two angles, or an error
     base = sub.model.Params() if params is None else params
     names = list(bounds)
     if not keep_clear_deg:
@@ -339,19 +357,32 @@ def design(
         axis = np.linspace(0.0, 1.0, grid)  # walked in snake order: warm starts between neighbours
         candidates += [np.array([axis[i] for i in t]) for t in snake_order([grid] * k)]
     best: _Evaluation | None = None
+    on_line: ConfigurationError | None = None
     for cand in candidates:
         try:
             ev = evaluate(cand)
-        except (NumericalError, ConfigurationError):
+        except ConfigurationError as exc:  # a configuration on a line at these parameters
+            on_line, last = exc, None
+            continue
+        except NumericalError:
             last = None
             continue
         last = ev.lines
         if best is None or merit(ev) < merit(best):
             best = ev
     if best is None:
+        if on_line is not None:
+            where = (
+                "at the nominal values (the only start with grid 0: try a starting scan, grid 3)"
+                if grid < 2
+                else f"at every starting point (nominal and a grid of {grid} per parameter): "
+                "it cannot be kept clear within these bounds"
+            )
+            raise ConfigurationError(f"{on_line} {where}")
         raise NumericalError("no starting point of the design could be evaluated")
-    note(f"start {dict(zip(names, lo + best.u * (hi - lo)))}, smallest distance "
-         f"{best.min_distance:.3f} deg ({evaluations} evaluations)")  # fmt: skip
+    start = ", ".join(f"{n} = {float(v):.6g}" for n, v in zip(names, lo + best.u * (hi - lo)))
+    note(f"start {start}, smallest distance {best.min_distance:.3f} deg "
+         f"({evaluations} evaluations)")  # fmt: skip
     cur, delta = best, 0.25
     last = cur.lines
     history = [{"iteration": 0, "min_distance_deg": cur.min_distance, "delta": delta}]
@@ -418,7 +449,16 @@ def design(
         "lines": len(fresh),
         "modes": sorted({ln.mode for ln in fresh}),
     }
-    met = margin_deg is None or min(dists) >= margin_deg - 1e-6
+    met = margin_deg is None or min(dists) >= margin_deg - MET_TOL
+    if not met:
+        # the margin cannot be met: return the largest smallest distance instead
+        note(f"the margin of {margin_deg:g} deg is not met: maximising the smallest distance")
+        best_possible = design(sub, keep_clear_deg, bounds, None, params, plane, grid, max_iter,
+                               progress)  # fmt: skip
+        best_possible.margin_deg, best_possible.met = margin_deg, False
+        best_possible.evaluations += evaluations
+        best_possible.seconds = time.perf_counter() - t_start
+        return best_possible
     return DesignResult(
         values, nominal, {n: (float(bounds[n][0]), float(bounds[n][1])) for n in names}, cfgs,
         margin_deg, cur.min_distance, cur.clear, bool(met), verified, it, evaluations,

@@ -217,7 +217,7 @@ def fig4(
 
 
 def save(
-    fig: FigureLike, out: Path, stem: str, formats: tuple[str, ...] = ("png", "svg")
+    fig: FigureLike, out: Path | str, stem: str, formats: tuple[str, ...] = ("png", "svg")
 ) -> list[Path]:
     """Write ``stem.<format>`` into ``out`` for each of ``formats`` (see :data:`FORMATS`).
 
@@ -228,6 +228,7 @@ def save(
         raise ConfigurationError(
             f"figure formats must be among {', '.join(FORMATS)}, got {', '.join(formats) or 'none'}"
         )
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for f in dict.fromkeys(formats):

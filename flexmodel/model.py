@@ -285,8 +285,25 @@ class Subsystem:
 
     # -- numbers ---------------------------------------------------------------
     def theta(self, config: Config) -> np.ndarray:
-        """The full joint vector [rad] of ``config`` (see the module docstring)."""
-        return self.model.theta(config, require=self.configuration)
+        """The full joint vector [rad] of ``config`` (see the module docstring).
+
+        Besides the model's forms, the values of this subsystem's own
+        configuration angles in order (FLEBOT II's vertical subsystem:
+        ``(theta3,)``).
+        """
+        names = self.configuration
+        if not isinstance(config, Mapping) and names:
+            vals = (
+                list(config)
+                if isinstance(config, (list, tuple))
+                else list(np.asarray(config, dtype=object).ravel())
+            )
+            if len(vals) == len(names) and len(vals) not in (
+                len(self.model.joints),
+                len(self.model.configuration),
+            ):
+                return self.model.theta(dict(zip(names, vals)), require=names)
+        return self.model.theta(config, require=names)
 
     def arguments(self, config: Config, params: Parameters | None) -> tuple[np.ndarray, np.ndarray]:
         """``(theta, p)`` for the generated Functions, validated."""

@@ -119,3 +119,28 @@ def test_cli_design_json_and_errors(capsys):
     assert "NAME=LO:HI" in capsys.readouterr().err
     assert main(["design", "--vary", "m3=0.2:0.3", "--quiet"]) == 2
     assert "--keep-clear" in capsys.readouterr().err
+
+
+def test_configuration_on_a_line_everywhere_is_bad_input(capsys):
+    # (0, 0) deg: the arm on the vertical axis, on a mode-1 line for every parameter value
+    args = ["design", "--keep-clear=0,0", "--vary", "m3=0.2:0.4", "--grid", "2", "--quiet"]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "is on a line of mode 1" in err and "cannot be kept clear" in err
+
+
+def test_design_refuses_a_multi_input_subsystem_and_a_three_angle_model(capsys):
+    v = MODEL.subsystem("vertical")
+    with pytest.raises(ConfigurationError, match="single-input"):
+        design.design(v, [A], {"m3": (0.2, 0.3)})
+    assert main(["design", "--keep-clear=-10,41", "--vary", "m3=0.2:0.3", "--model", "arm3"]) == 2
+    assert "plane of two angles" in capsys.readouterr().err
+
+
+def test_unmet_margin_returns_the_maxmin_design(capsys):
+    bounds = {"m3": (0.25, 0.3)}
+    maxmin = design.design(H, [A], bounds, grid=3)
+    unmet = design.design(H, [A], bounds, margin_deg=20.0, grid=3)
+    assert unmet.met is False and unmet.margin_deg == 20.0
+    assert unmet.min_distance_deg == pytest.approx(maxmin.min_distance_deg, abs=1e-6)
+    assert unmet.values["m3"] == pytest.approx(maxmin.values["m3"], abs=1e-6)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import pytest
@@ -55,3 +56,12 @@ def test_bad_figure_target_and_format(tmp_path):
 def test_cli_figures_format_pdf(tmp_path, capsys):
     assert main(["figures", "--fig", "4", "--format", "pdf", "--out", str(tmp_path)]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fig4.pdf"]
+    capsys.readouterr()
+    out = tmp_path / "json"
+    assert main(["figures", "--fig", "4", "--format", "svg", "--out", str(out), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == {"files": [str(out / "fig4.svg")]}
+
+
+def test_save_takes_a_string_folder(tmp_path):
+    paths = figures.save(Figure(), str(tmp_path / "a"), "x", ("png",))
+    assert paths == [tmp_path / "a" / "x.png"] and paths[0].exists()

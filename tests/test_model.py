@@ -282,3 +282,13 @@ def test_configuration_forms_agree(rng):
                 got = sub.matrices(config, par)
                 for key in ("M", "K", "A", "B", "Y", "e0"):
                     np.testing.assert_array_equal(got[key], ref[key])
+
+
+def test_a_subsystem_takes_the_values_of_its_own_configuration_angles():
+    v = MODEL.subsystem("vertical")
+    assert v.configuration == ("theta3",)
+    a = v.modes((0.52,)).clamped_rad_s
+    b = v.modes({"theta3": 0.52}).clamped_rad_s
+    assert np.array_equal(a, b)
+    # the model's own forms keep their meaning
+    assert np.array_equal(v.theta((0.1, 0.52)), [0.0, 0.1, 0.52])

@@ -106,3 +106,16 @@ def test_warm_start_across_a_reconnection_falls_back_to_cold():
                 for a, b in zip(ln.theta2[::25], ln.theta3[::25])
             ]
             assert max(d) < 1e-5
+
+
+def test_sweep_cli_validates_before_writing(tmp_path, capsys):
+    from flexmodel.cli import main
+
+    out = tmp_path / "s1"
+    assert main(["sweep", "--vary", "m3=0.2:0.3:2", "--at=-10,41", "--out", str(out),
+                 "--step", "5", "--serial", "--quiet"]) == 2  # fmt: skip
+    assert "--step must be in (0, 2] deg" in capsys.readouterr().err
+    assert not out.exists()
+    assert main(["sweep", "--vary", "m3=0.2:0.3:2", "--at=-10,41", "--out", str(out),
+                 "--model", "arm3"]) == 2  # fmt: skip
+    assert "plane of two angles" in capsys.readouterr().err and not out.exists()
