@@ -644,18 +644,19 @@ def assign_modes(poles: np.ndarray, score: np.ndarray) -> dict[str, np.ndarray]:
     chosen = np.take_along_axis(poles, pick, axis=1)
     real, imag = chosen.real.copy(), np.abs(chosen.imag)
     overdamped = imag <= 1e-9 * np.abs(chosen)
-    for k, i in zip(*np.nonzero(overdamped)):
-        others = set(pick[k]) - {pick[k, i]}
-        sc = s[k, i]
-        cand = [
-            j
-            for j in range(n)
-            if j not in others
-            and abs(poles[k, j].imag) <= 1e-9 * abs(poles[k, j])
-            and sc[j] >= 0.5 * sc[pick[k, i]]
-        ]
-        real[k, i] = max(poles[k, j].real for j in cand)
-        imag[k, i] = 0.0
+    kk, ii = np.nonzero(overdamped)
+    if len(kk):
+        # the slower real pole among those scoring >= half as much for the
+        # mode and not taken by another mode (all overdamped modes at once)
+        P, S = poles[kk], s[kk, ii]  # (K, n)
+        mine = pick[kk, ii]
+        ar = np.arange(len(kk))
+        others = np.zeros(P.shape, dtype=bool)
+        for c in range(m):
+            others[ar, pick[kk, c]] |= c != ii
+        cand = ~others & (np.abs(P.imag) <= 1e-9 * np.abs(P)) & (S >= 0.5 * S[ar, mine][:, None])
+        real[kk, ii] = np.where(cand, P.real, -np.inf).max(axis=1)
+        imag[kk, ii] = 0.0
     zeta = np.where(overdamped, 1.0, -real / np.hypot(real, imag))
     return {"real": real, "imag": imag, "zeta": zeta}
 

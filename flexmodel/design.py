@@ -56,7 +56,7 @@ from .continuation import curve_tangent, wrap
 from .errors import ConfigurationError, NumericalError
 from .lines import Line, foot_point, nearest_point, nearest_segment
 from .model import Model, Plane, Subsystem
-from .params import Parameters
+from .params import Parameters, parse_ranges
 from .singular import clear_cache, labelled_system, singular_lines
 from .studies import snake_order, warm_lines
 
@@ -156,32 +156,8 @@ def clearances(
 
 def parse_bounds(items: Sequence[str], model: Model) -> dict[str, tuple[float, float]]:
     """``NAME=LO:HI`` strings -> {name: (lo, hi)} in SI units (validated)."""
-    out: dict[str, tuple[float, float]] = {}
-    for item in items:
-        name, sep, rng = item.partition("=")
-        name = name.strip()
-        parts = rng.split(":")
-        if not sep or len(parts) != 2:
-            raise ConfigurationError(f"--vary expects NAME=LO:HI, got {item!r}")
-        if name not in model.Params.NAMES:
-            raise ConfigurationError(
-                f"unknown parameter {name!r} in --vary; known: {', '.join(model.Params.NAMES)}"
-            )
-        unit = model.Params.UNITS[name]
-        try:
-            lo, hi = float(parts[0]), float(parts[1])
-        except ValueError:
-            raise ConfigurationError(f"--vary {name}: LO and HI [{unit}] must be numbers") from None
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ConfigurationError(f"--vary {name}: need finite LO < HI [{unit}]")
-        if name in out:
-            raise ConfigurationError(f"--vary {name} given twice")
-        model.Params().with_values({name: lo})
-        model.Params().with_values({name: hi})
-        out[name] = (lo, hi)
-    if not out:
-        raise ConfigurationError("give at least one --vary NAME=LO:HI")
-    return out
+    out = parse_ranges(items, model.Params, count=False)
+    return {k: (v[0], v[1]) for k, v in out.items()}
 
 
 @dataclass

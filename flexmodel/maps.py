@@ -24,7 +24,6 @@ import os
 import sys
 import time
 from functools import cache
-from itertools import permutations
 from pathlib import Path
 
 import casadi as ca
@@ -41,6 +40,7 @@ from .control import (
     AXIS_TOL,
     STABILIZABILITY_TOL,
     Weights,
+    assign_modes,
     default_weights,
     mode_scores,
     plant_function,
@@ -277,7 +277,7 @@ def _modes_grid(sub, th, p, w, compiled: bool = True):  # type: ignore[no-untype
     if len(near):
         A, B, _, _ = _split_rows(sub, rows[near])
         stabilizable[near] = _stabilizable(A, B)
-    a = _assign_modes(poles, score)
+    a = assign_modes(poles, score)
     real, imag, zeta = a["real"], a["imag"], a["zeta"]
     bad = ~stabilizable
     for arr in (real, imag, zeta):
@@ -307,50 +307,6 @@ def _poles_scores(sub, rows, w):  # type: ignore[no-untyped-def]
     r = M[:, :nj, nj:] @ phi  # (N, nj, m)
     rho = np.einsum("nji,njk,nki->ni", r, np.linalg.inv(M[:, :nj, :nj]), r)
     return poles, mode_scores(poles, X1, M, K22, phi, lam_c, nj), rho
-
-
-def _assign_modes(poles: np.ndarray, score: np.ndarray) -> dict[str, np.ndarray]:
-    """:func:`flexmodel.control.assign_modes`, its overdamped step vectorised
-    (the same comparisons and maxima, so the same numbers)."""
-    N, m, n = score.shape
-    s = np.where(np.isfinite(score), score, 0.0)
-    total = s.sum(axis=1)  # (N, n)
-    total = np.where(np.isfinite(score[:, 0, :]), total, -np.inf)
-    top = np.argsort(-total, axis=1)[:, :m]  # (N, m) the vibration poles
-    frac = s / np.maximum(s.sum(axis=1, keepdims=True), 1e-300)
-    ftop = np.take_along_axis(frac, top[:, None, :].repeat(m, axis=1), axis=2)  # (N, m, m)
-    pick = np.zeros((N, m), dtype=int)
-    if m <= 4:  # all permutations, vectorised over the batch
-        best = np.full(N, -np.inf)
-        for perm in permutations(range(m), m):
-            tot = sum(ftop[:, i, perm[i]] for i in range(m))
-            better = tot > best
-            best = np.where(better, tot, best)
-            pick[better] = top[better][:, list(perm)]
-    else:  # the same maximum by the Hungarian method, point by point
-        import scipy.optimize
-
-        for k in range(N):
-            rows, cols = scipy.optimize.linear_sum_assignment(-ftop[k])
-            pick[k, rows] = top[k, cols]
-    chosen = np.take_along_axis(poles, pick, axis=1)
-    real, imag = chosen.real.copy(), np.abs(chosen.imag)
-    overdamped = imag <= 1e-9 * np.abs(chosen)
-    kk, ii = np.nonzero(overdamped)
-    if len(kk):
-        # the slower real pole among those scoring >= half as much for the
-        # mode and not taken by another mode
-        P, S = poles[kk], s[kk, ii]  # (K, n)
-        mine = pick[kk, ii]
-        ar = np.arange(len(kk))
-        others = np.zeros(P.shape, dtype=bool)
-        for c in range(m):
-            others[ar, pick[kk, c]] |= c != ii
-        cand = ~others & (np.abs(P.imag) <= 1e-9 * np.abs(P)) & (S >= 0.5 * S[ar, mine][:, None])
-        real[kk, ii] = np.where(cand, P.real, -np.inf).max(axis=1)
-        imag[kk, ii] = 0.0
-    zeta = np.where(overdamped, 1.0, -real / np.hypot(real, imag))
-    return {"real": real, "imag": imag, "zeta": zeta}
 
 
 def closed_loop_real_parts(

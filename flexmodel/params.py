@@ -18,7 +18,7 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["Parameters", "parameters_class", "parse_assignments"]
+__all__ = ["Parameters", "parameters_class", "parse_assignments", "parse_ranges"]
 
 
 class Parameters:
@@ -148,4 +148,53 @@ def parse_assignments(items: Iterable[str], cls: type[Parameters]) -> dict[str, 
             raise ParameterError(
                 f"{name} must be a number [{cls.UNITS[name]}], got {text!r}"
             ) from None
+    return out
+
+
+def parse_ranges(
+    items: Iterable[str], cls: type[Parameters], count: bool, option: str = "--vary"
+) -> dict[str, tuple[float, ...]]:
+    """Parse ``NAME=LO:HI`` (``count`` False) or ``NAME=LO:HI:N`` strings for ``cls``.
+
+    Returns ``{name: (lo, hi)}`` or ``{name: (lo, hi, n)}`` in SI units; both
+    ends are validated as parameter values.  ``LO < HI`` is required for a
+    bound, ``LO <= HI`` and ``N >= 1`` for a grid.
+
+    Raises
+    ------
+    ParameterError
+        On a malformed item, an unknown or repeated name, or values out of range.
+    """
+    spec = "NAME=LO:HI:N" if count else "NAME=LO:HI"
+    out: dict[str, tuple[float, ...]] = {}
+    for item in items:
+        name, sep, rng = item.partition("=")
+        name = name.strip()
+        parts = rng.split(":")
+        if not sep or len(parts) != (3 if count else 2):
+            raise ParameterError(f"{option} expects {spec}, got {item!r}")
+        if name not in cls.NAMES:
+            raise ParameterError(
+                f"unknown parameter {name!r} in {option}; known: {', '.join(cls.NAMES)}"
+            )
+        if name in out:
+            raise ParameterError(f"{option} {name} given twice")
+        unit = cls.UNITS[name]
+        try:
+            lo, hi = float(parts[0]), float(parts[1])
+            n = int(parts[2]) if count else 0
+        except ValueError:
+            what = f"LO, HI [{unit}] and N" if count else f"LO and HI [{unit}]"
+            raise ParameterError(f"{option} {name}: {what} must be numbers") from None
+        ok = math.isfinite(lo) and math.isfinite(hi) and (lo <= hi and n >= 1 if count else lo < hi)
+        if not ok:
+            need = "finite LO <= HI" if count else "finite LO < HI"
+            raise ParameterError(
+                f"{option} {name}: need {need} [{unit}]" + (" and N >= 1" if count else "")
+            )
+        cls().with_values({name: lo})
+        cls().with_values({name: hi})
+        out[name] = (lo, hi, n) if count else (lo, hi)
+    if not out:
+        raise ParameterError(f"give at least one {option} {spec}")
     return out

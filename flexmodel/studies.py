@@ -48,39 +48,16 @@ from .errors import ConfigurationError, NumericalError
 from .lines import Line, exact_nearest, nearest_point
 from .modal import batch_matrices, clamped_batch
 from .model import Model, load_model
+from .params import parse_ranges
 from .singular import labelled_system, roots_on_cut, singular_lines
 
 __all__ = ["SweepResult", "sweep", "parse_vary", "warm_lines", "snake_order"]
 
 
 def parse_vary(items: Sequence[str], model: Model) -> dict[str, tuple[float, float, int]]:
-    """``NAME=LO:HI:N`` strings -> {name: (lo, hi, n)} (validated)."""
-    out: dict[str, tuple[float, float, int]] = {}
-    for item in items:
-        name, sep, rng = item.partition("=")
-        name = name.strip()
-        parts = rng.split(":")
-        if not sep or len(parts) != 3:
-            raise ConfigurationError(f"--vary expects NAME=LO:HI:N, got {item!r}")
-        if name not in model.Params.NAMES:
-            raise ConfigurationError(
-                f"unknown parameter {name!r} in --vary; known: {', '.join(model.Params.NAMES)}"
-            )
-        unit = model.Params.UNITS[name]
-        try:
-            lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
-        except ValueError:
-            raise ConfigurationError(
-                f"--vary {name}: LO, HI [{unit}] and N must be numbers"
-            ) from None
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi and n >= 1):
-            raise ConfigurationError(f"--vary {name}: need finite LO <= HI [{unit}] and N >= 1")
-        model.Params().with_values({name: lo})
-        model.Params().with_values({name: hi})
-        out[name] = (lo, hi, n)
-    if not out:
-        raise ConfigurationError("give at least one --vary NAME=LO:HI:N")
-    return out
+    """``NAME=LO:HI:N`` strings -> {name: (lo, hi, n)} (validated, SI units)."""
+    out = parse_ranges(items, model.Params, count=True)
+    return {k: (v[0], v[1], int(v[2])) for k, v in out.items()}
 
 
 def _subsample(X: np.ndarray, spacing: float) -> np.ndarray:

@@ -94,9 +94,11 @@ def test_maxmin_design_against_a_scan():
 
 
 def test_bad_input():
-    with pytest.raises(ConfigurationError, match="NAME=LO:HI"):
+    with pytest.raises(ParameterError, match="NAME=LO:HI"):
         design.parse_bounds(["m3=0.1"], MODEL)
-    with pytest.raises(ConfigurationError, match="LO < HI"):
+    with pytest.raises(ParameterError, match="given twice"):
+        design.parse_bounds(["m3=0.1:0.2", "m3=0.2:0.3"], MODEL)
+    with pytest.raises(ParameterError, match="LO < HI"):
         design.parse_bounds(["m3=0.3:0.1"], MODEL)
     with pytest.raises(ParameterError, match="m3 must be > 0 kg"):
         design.parse_bounds(["m3=-1:0.2"], MODEL)

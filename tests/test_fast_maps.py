@@ -6,10 +6,12 @@
 * the compiled pole kernel (Hessenberg QR of the Hamiltonian, inverse
   iteration, scores in C) gives the numpy path's poles to round-off, the same
   NaN pattern and the same mode labels;
-* the vectorised mode assignment equals :func:`flexmodel.control.assign_modes`.
+* the vectorised mode assignment (:func:`flexmodel.control.assign_modes`) equals a plain loop.
 """
 
 from __future__ import annotations
+
+import itertools
 
 import numpy as np
 import pytest
@@ -182,13 +184,48 @@ def test_no_compiler_no_pole_kernel(monkeypatch):
     assert polekernel.modes_kernel(7, 3, 1, 2) is None
 
 
-def test_vectorised_assignment_equals_control(rng):
+def _assign_modes_loop(poles, score):
+    """The mode assignment written plainly, point by point (the reference).
+
+    Vibration poles: the m with the largest total score; modes to poles by
+    the permutation of largest summed score fractions; an overdamped mode
+    takes the slower real pole among those scoring at least half as much for
+    it and not taken by another mode.
+    """
+    N, m, n = score.shape
+    real, imag = np.empty((N, m)), np.empty((N, m))
+    for k in range(N):
+        s = np.where(np.isfinite(score[k]), score[k], 0.0)
+        total = np.where(np.isfinite(score[k, 0]), s.sum(axis=0), -np.inf)
+        top = list(np.argsort(-total)[:m])
+        frac = s / np.maximum(s.sum(axis=0, keepdims=True), 1e-300)
+        best, pick = -np.inf, None
+        for perm in itertools.permutations(range(m)):
+            tot = sum(frac[i, top[perm[i]]] for i in range(m))
+            if tot > best:
+                best, pick = tot, [top[perm[i]] for i in range(m)]
+        for i in range(m):
+            z = poles[k, pick[i]]
+            if abs(z.imag) <= 1e-9 * abs(z):
+                cand = [
+                    j for j in range(n)
+                    if j not in set(pick) - {pick[i]}
+                    and abs(poles[k, j].imag) <= 1e-9 * abs(poles[k, j])
+                    and s[i, j] >= 0.5 * s[i, pick[i]]
+                ]  # fmt: skip
+                real[k, i], imag[k, i] = max(poles[k, j].real for j in cand), 0.0
+            else:
+                real[k, i], imag[k, i] = z.real, abs(z.imag)
+    return {"real": real, "imag": imag}
+
+
+def test_vectorised_assignment_equals_a_plain_loop(rng):
     t = np.radians(np.arange(1.0, 180, 3.0))
     T2, T3 = np.meshgrid(t, t)
     th = PLANE.theta(T2.ravel(), T3.ravel())
     rows = maps._plant_batch(H).rows(th, MODEL.pvec(random_params(rng)))
     poles, score, _ = maps._poles_scores(H, rows, default_weights(H))
-    ref, got = assign_modes(poles, score), maps._assign_modes(poles, score)
+    ref, got = _assign_modes_loop(poles, score), assign_modes(poles, score)
     assert np.any(ref["imag"] == 0)  # overdamped modes are exercised
     for k in ref:
         np.testing.assert_array_equal(got[k], ref[k])
@@ -199,7 +236,7 @@ def test_vectorised_assignment_equals_control(rng):
     P = pr + 1j * pi
     S = rng.choice([0.0, 0.1, 0.2, 0.5], (N, m, n))
     S[rng.random((N, m, n)) < 0.1] = -np.inf
-    ref, got = assign_modes(P, S), maps._assign_modes(P, S)
+    ref, got = _assign_modes_loop(P, S), assign_modes(P, S)
     for k in ref:
         np.testing.assert_array_equal(got[k], ref[k])
 
