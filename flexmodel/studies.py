@@ -211,6 +211,7 @@ class SweepResult:
     seconds: float = 0.0
     cold_starts: int = 0
     warm_starts: int = 0
+    units: dict[str, str] = field(default_factory=dict)  # of the varied parameters
 
 
 def _evaluate_chunk(
@@ -333,7 +334,7 @@ def sweep(
     size = chunk_size_for(len(sets)) if chunk_size is None else chunk_size
     chunks = [sets[k : k + size] for k in range(0, len(sets), size)]
     model_ref = model.origin.replace("shipped:", "")
-    res = SweepResult(names)
+    res = SweepResult(names, units={n: model.Params.UNITS[n] for n in names})
     t0 = time.perf_counter()
     results: list[tuple[int, dict[str, Any], list[Line], bool]] = []
     client = None
@@ -409,8 +410,21 @@ class _Progress:
             print(file=sys.stderr)
 
 
+def _label(res: SweepResult, k: int) -> str:
+    unit = res.units.get(res.names[k], "")
+    return f"{res.names[k]} [{unit}]" if unit else res.names[k]
+
+
+#: At most this many ``--at`` configurations get a panel in ``distance.png``.
+MAX_PANELS = 4
+
+
 def write_outputs(res: SweepResult, out: Path, plane_names: tuple[str, ...]) -> list[Path]:
-    """``results.csv``, ``lines.npz`` and ``distance.png`` in ``out`` (written atomically)."""
+    """``results.csv``, ``lines.npz`` and ``distance.png`` in ``out`` (written atomically).
+
+    ``distance.png``: the distance over the first two varied parameters, one
+    panel per ``--at`` configuration (the first :data:`MAX_PANELS`).
+    """
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     tmp = out / ".results.csv.partial"
@@ -433,24 +447,27 @@ def write_outputs(res: SweepResult, out: Path, plane_names: tuple[str, ...]) -> 
     if res.rows and len(res.names) >= 1:
         from matplotlib.figure import Figure
 
-        fig = Figure(figsize=(7, 5), layout="constrained")
-        ax = fig.subplots()
-        first = (res.rows[0][f"{plane_names[0]}_deg"], res.rows[0][f"{plane_names[1]}_deg"])
-        sel = [
-            r for r in res.rows if (r[f"{plane_names[0]}_deg"], r[f"{plane_names[1]}_deg"]) == first
-        ]
-        x = np.array([r[res.names[0]] for r in sel])
-        d = np.array([r["distance_deg"] for r in sel])
+        ka, kb = f"{plane_names[0]}_deg", f"{plane_names[1]}_deg"
+        configs = list(dict.fromkeys((r[ka], r[kb]) for r in res.rows))[:MAX_PANELS]
+        fig = Figure(figsize=(5.2 * len(configs), 4.6), layout="constrained")
+        axes = np.atleast_1d(fig.subplots(1, len(configs), squeeze=False)[0])
+        # one colour scale for all panels, so that they compare
+        dmax = max(r["distance_deg"] for r in res.rows if (r[ka], r[kb]) in configs)
+        for ax, cfg in zip(axes, configs):
+            sel = [r for r in res.rows if (r[ka], r[kb]) == cfg]
+            x = np.array([r[res.names[0]] for r in sel])
+            d = np.array([r["distance_deg"] for r in sel])
+            if len(res.names) >= 2:
+                y = np.array([r[res.names[1]] for r in sel])
+                sc = ax.scatter(x, y, c=d, cmap="viridis", vmin=0.0, vmax=dmax)
+                ax.set_ylabel(_label(res, 1))
+            else:
+                ax.plot(x, d, "o-")
+                ax.set_ylabel("distance to the nearest line [deg]")
+            ax.set_xlabel(_label(res, 0))
+            ax.set_title(f"at ({cfg[0]:g}, {cfg[1]:g}) deg", fontsize=10)
         if len(res.names) >= 2:
-            y = np.array([r[res.names[1]] for r in sel])
-            sc = ax.scatter(x, y, c=d, cmap="viridis")
-            fig.colorbar(sc, ax=ax, label="distance to the nearest line [deg]")
-            ax.set_ylabel(res.names[1])
-        else:
-            ax.plot(x, d, "o-")
-            ax.set_ylabel("distance to the nearest line [deg]")
-        ax.set_xlabel(res.names[0])
-        ax.set_title(f"at ({first[0]:g}, {first[1]:g}) deg", fontsize=10)
+            fig.colorbar(sc, ax=list(axes), label="distance to the nearest line [deg]")
         fig.savefig(out / "distance.png", dpi=130)
         paths.append(out / "distance.png")
     return paths
