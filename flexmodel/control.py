@@ -622,11 +622,12 @@ def assign_modes(poles: np.ndarray, score: np.ndarray) -> dict[str, np.ndarray]:
     """
     N, m, n = score.shape
     s = np.where(np.isfinite(score), score, 0.0)
-    total = s.sum(axis=1)  # (N, n)
-    total = np.where(np.isfinite(score[:, 0, :]), total, -np.inf)
+    tot = s.sum(axis=1)  # (N, n)
+    total = np.where(np.isfinite(score[:, 0, :]), tot, -np.inf)
     top = np.argsort(-total, axis=1)[:, :m]  # (N, m) the vibration poles
-    frac = s / np.maximum(s.sum(axis=1, keepdims=True), 1e-300)
-    ftop = np.take_along_axis(frac, top[:, None, :].repeat(m, axis=1), axis=2)  # (N, m, m)
+    # the fractions of the vibration poles' columns only
+    stop = np.take_along_axis(s, top[:, None, :].repeat(m, axis=1), axis=2)  # (N, m, m)
+    ftop = stop / np.maximum(np.take_along_axis(tot, top, axis=1), 1e-300)[:, None, :]
     pick = np.zeros((N, m), dtype=int)
     if m <= 4:  # all permutations, vectorised over the batch
         best = np.full(N, -np.inf)

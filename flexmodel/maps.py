@@ -11,10 +11,12 @@ stable eigenvalues of the Hamiltonian ``H = [[A, -B R^-1 B^T], [-Q, -A^T]]``,
 and the top halves of their eigenvectors are the closed-loop eigenvectors,
 which :func:`closed_loop_real_parts` uses to tell the vibration modes apart
 (the energy score of :func:`flexmodel.control.closed_loop_modes`).  With a C
-compiler, a compiled kernel (:func:`flexmodel.polekernel.modes_kernel`: Hessenberg
-QR of the Hamiltonian, inverse iteration for the stable poles' vectors, the
-scores) runs per configuration across the cores; without one, or where it
-declines a configuration, batched numpy LAPACK (same numbers to round-off).
+compiler, a compiled kernel (:func:`flexmodel.polekernel.modes_kernel`: the
+Hamiltonian's Hessenberg form, its stable eigenpairs by Rayleigh quotient
+iteration warm-started from the configuration before, QR where a warm start is
+refused, the scores) runs across the cores; without one, or where it declines a
+configuration, batched numpy LAPACK (same numbers to round-off).  Warm starts
+pay on grids, whose consecutive configurations are neighbours.
 """
 
 from __future__ import annotations

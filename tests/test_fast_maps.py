@@ -3,9 +3,12 @@
 * the plane kernel's run variants (a joint constant over a run of
   configurations, as on the rows of a grid) give the per-call code's numbers
   bit for bit, whatever the layout of the angles;
-* the compiled pole kernel (Hessenberg QR of the Hamiltonian, inverse
-  iteration, scores in C) gives the numpy path's poles to round-off, the same
-  NaN pattern and the same mode labels;
+* the compiled pole kernel (the Hamiltonian's stable eigenpairs by Rayleigh
+  quotient iteration warm-started along the batch, QR where a warm start is
+  refused, scores in C) gives the numpy path's poles to round-off, the same
+  NaN pattern and the same mode labels, for every model size; its warm starts
+  give the cold (QR) numbers, are refused where the poles change their
+  structure, and the numbers do not depend on the number of threads;
 * the vectorised mode assignment (:func:`flexmodel.control.assign_modes`) equals a plain loop.
 """
 
@@ -17,7 +20,7 @@ import numpy as np
 import pytest
 from conftest import MODEL, random_params
 
-from flexmodel import compiled, maps, polekernel
+from flexmodel import compiled, load_model, maps, polekernel
 from flexmodel.control import assign_modes, default_weights
 from flexmodel.controllability import sigma_values_function
 
@@ -161,9 +164,95 @@ def test_pole_kernel_raw_outputs(pole_kernel, rng):
                 np.testing.assert_allclose(score[k, :, j], s2[k, :, i], rtol=1e-6, atol=1e-9)
 
 
+def _same_poles(p1, p2, rtol):  # type: ignore[no-untyped-def]
+    """Every pole of p1 (N, n) has one of p2 within rtol of its size, and back."""
+    d = np.abs(p1[:, :, None] - p2[:, None, :])
+    assert np.max(d.min(axis=2) / np.abs(p1)) < rtol
+    assert np.max(d.min(axis=1) / np.abs(p2)) < rtol
+
+
+def _kernel_rows(th, par=None):  # type: ignore[no-untyped-def]
+    w = default_weights(H)
+    return maps._plant_batch(H).rows(th, MODEL.pvec(par)), w.Q, w.R
+
+
+def test_pole_kernel_warm_starts_on_a_grid_give_the_cold_numbers(pole_kernel):
+    # a 0.5-deg grid across singular lines: consecutive configurations are neighbours
+    t2, t3 = np.radians(np.arange(-40, 20, 0.5)), np.radians(np.arange(10, 70, 0.5))
+    T2, T3 = np.meshgrid(t2, t3, indexing="ij")
+    rows, Q, R = _kernel_rows(PLANE.theta(T2.ravel(), T3.ravel()))
+    N = len(rows)
+    cw, cc = np.zeros(3, np.int64), np.zeros(3, np.int64)
+    pw, sw, rw, stw = pole_kernel(rows, Q, R, warm=True, counts=cw)
+    pc, sc, rc, stc = pole_kernel(rows, Q, R, warm=False, counts=cc)
+    assert cw.sum() == (stw == 0).sum() and cc[1] == (stc == 0).sum()  # QR may fail at a few
+    assert cw[0] > 0.9 * N  # the warm path is the one tested
+    ok = (stw == 0) & (stc == 0)
+    assert ok.mean() > 0.99
+    _same_poles(pw[ok], pc[ok], 1e-10)
+    np.testing.assert_array_equal(rw, rc)  # no eigenvalue problem in rho
+    # the scores of each pole, matched by the pole
+    for k in np.flatnonzero(ok)[::50]:
+        for j in range(pw.shape[1]):
+            i = np.argmin(np.abs(pc[k] - pw[k, j]))
+            assert np.isfinite(sw[k, :, j]).all() == np.isfinite(sc[k, :, i]).all()
+            if np.isfinite(sc[k, :, i]).all():
+                np.testing.assert_allclose(sw[k, :, j], sc[k, :, i], rtol=1e-8, atol=1e-12)
+
+
+def test_pole_kernel_numbers_do_not_depend_on_threads(pole_kernel, rng):
+    th = PLANE.theta(*rng.uniform(-np.pi, np.pi, (2, 1500)))
+    th[700:] = PLANE.theta(np.full(800, 0.4), np.linspace(-np.pi, np.pi, 800))
+    rows, Q, R = _kernel_rows(th, random_params(rng))
+    one = pole_kernel(rows, Q, R, threads=1)
+    two = pole_kernel(rows, Q, R, threads=2)
+    for a, b in zip(one, two):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_pole_kernel_refuses_warm_starts_across_a_change_of_pole_structure(pole_kernel, rng):
+    # configurations with one real stable pole and with three, alternating: the
+    # poles of one cannot be refined into the other's (a complex pair would
+    # have to become two real poles), so every warm start must be refused
+    th = PLANE.theta(*rng.uniform(-np.pi, np.pi, (2, 3000)))
+    rows, Q, R = _kernel_rows(th)
+    p, _, _, st = pole_kernel(rows, Q, R, warm=False)
+    nreal = (p.imag == 0).sum(axis=1)
+    one, three = np.flatnonzero((nreal == 1) & (st == 0)), np.flatnonzero((nreal == 3) & (st == 0))
+    assert len(one) and len(three)
+    alt = np.empty(600, dtype=int)
+    alt[0::2], alt[1::2] = one[np.arange(300) % len(one)], three[np.arange(300) % len(three)]
+    c = np.zeros(3, np.int64)
+    pw, sw, rw, stw = pole_kernel(rows[alt], Q, R, warm=True, counts=c)
+    assert c[0] == 0 and c[2] > 0
+    np.testing.assert_array_equal(stw, 0)
+    _same_poles(pw, p[alt], 1e-12)
+
+
+@pytest.mark.parametrize(
+    "robot, sub, vary, fix",
+    [
+        ("flebot2", "vertical", None, None),
+        ("arm3", "horizontal", ("theta2", "theta3"), {"theta4": 0.4}),
+        ("arm3", "vertical", ("theta3", "theta4"), {"theta2": -0.3}),
+    ],
+)
+def test_pole_kernel_equals_numpy_path_for_other_sizes(robot, sub, vary, fix):  # type: ignore[no-untyped-def]
+    model = load_model(robot)
+    s = model.subsystem(sub)
+    if maps._modes_kernel(s) is None:
+        pytest.skip("no working C compiler")
+    plane = model.plane(vary, fix)
+    t = np.radians(np.arange(-180, 180, 6.0))
+    T2, T3 = np.meshgrid(t, t, indexing="ij")
+    th = plane.theta(T2.ravel(), T3.ravel())
+    p, w = model.pvec(None), default_weights(s)
+    _close_poles(maps._modes_grid(s, th, p, w), maps._modes_grid(s, th, p, w, compiled=False))
+
+
 def test_points_the_kernel_refuses_take_the_numpy_path(pole_kernel, monkeypatch, rng):
     class Refusing:
-        def __call__(self, rows, Q, R):  # type: ignore[no-untyped-def]
+        def __call__(self, rows, Q, R, **kw):  # type: ignore[no-untyped-def]
             poles, score, rho, status = pole_kernel(rows, Q, R)
             status[::3] = 7
             poles[::3], score[::3], rho[::3] = np.nan, np.nan, np.nan
