@@ -314,17 +314,17 @@ def design(
 
     mu = 10.0  # exact-penalty weight on the margin shortfall [1/deg]
 
-    def merit(ev: _Evaluation) -> float:
-        if margin_deg is None:
+    def merit(ev: _Evaluation, margin: float | None) -> float:
+        if margin is None:
             return -ev.min_distance
-        short = sum(max(0.0, margin_deg - c.distance_deg) for c in ev.clear)
+        short = sum(max(0.0, margin - c.distance_deg) for c in ev.clear)
         return float(np.sum((ev.u - unom) ** 2)) + mu * short
 
     def note(msg: str) -> None:
         if progress:
             print(f"design: {msg}", file=sys.stderr, flush=True)
 
-    # starting point: nominal (clipped) and a coarse scan of the bounds
+    # starting points: nominal (clipped) and a coarse scan of the bounds
     k = len(names)
     if grid is None:
         grid = 5 if k <= 2 else 3 if k == 3 else 0
@@ -332,7 +332,7 @@ def design(
     if grid >= 2:
         axis = np.linspace(0.0, 1.0, grid)  # walked in snake order: warm starts between neighbours
         candidates += [np.array([axis[i] for i in t]) for t in snake_order([grid] * k)]
-    best: _Evaluation | None = None
+    scanned: list[_Evaluation] = []
     on_line: ConfigurationError | None = None
     for cand in candidates:
         try:
@@ -344,9 +344,8 @@ def design(
             last = None
             continue
         last = ev.lines
-        if best is None or merit(ev) < merit(best):
-            best = ev
-    if best is None:
+        scanned.append(ev)
+    if not scanned:
         if on_line is not None:
             where = (
                 "at the nominal values (the only start with grid 0: try a starting scan, grid 3)"
@@ -356,85 +355,97 @@ def design(
             )
             raise ConfigurationError(f"{on_line} {where}")
         raise NumericalError("no starting point of the design could be evaluated")
-    start = ", ".join(f"{n} = {float(v):.6g}" for n, v in zip(names, lo + best.u * (hi - lo)))
-    note(f"start {start}, smallest distance {best.min_distance:.3f} deg "
-         f"({evaluations} evaluations)")  # fmt: skip
-    cur, delta = best, 0.25
-    last = cur.lines
-    history = [{"iteration": 0, "min_distance_deg": cur.min_distance, "delta": delta}]
-    it = 0
-    for it in range(1, max_iter + 1):
-        d, G = model_of(cur)
-        if margin_deg is None:
-            u_new, s_pred, ok = _subproblem(d, G, cur.u, delta, None, unom)
-            pred = s_pred - cur.min_distance
-        else:
-            u_new, _, ok = _subproblem(d, G, cur.u, delta, margin_deg, unom)
-            if not ok:  # restoration: the largest smallest distance in the region
-                u_new, _, ok = _subproblem(d, G, cur.u, delta, None, unom)
-            lin = d + G @ (u_new - cur.u)
-            pred = merit(cur) - (
-                float(np.sum((u_new - unom) ** 2))
-                + mu * float(np.sum(np.maximum(0.0, margin_deg - lin)))
-            )
-        step = float(np.max(np.abs(u_new - cur.u)))
-        if not ok or pred <= 1e-7 or step <= 1e-7:
-            if delta <= 1e-4:
-                break
-            delta *= 0.25
-            continue
-        try:
-            new = evaluate(u_new)
-        except (NumericalError, ConfigurationError):
-            delta *= 0.25
-            last = cur.lines
-            continue
-        actual = merit(cur) - merit(new)
-        rho = actual / pred
-        if rho > 0.1:
-            cur = new
-            last = cur.lines
-            if rho > 0.75 and step >= 0.99 * delta:
-                delta = min(2.0 * delta, 0.5)
-            elif rho < 0.25:
+
+    def optimise(margin: float | None) -> tuple[_Evaluation, int, list[dict[str, float]]]:
+        """Trust-region SLP from the best scanned point for this merit."""
+        nonlocal last
+        best = scanned[0]
+        for ev in scanned[1:]:  # the first of equals, in scan order
+            if merit(ev, margin) < merit(best, margin):
+                best = ev
+        start = ", ".join(f"{n} = {float(v):.6g}" for n, v in zip(names, lo + best.u * (hi - lo)))
+        note(f"start {start}, smallest distance {best.min_distance:.3f} deg "
+             f"({evaluations} evaluations)")  # fmt: skip
+        cur, delta = best, 0.25
+        last = cur.lines
+        history = [{"iteration": 0, "min_distance_deg": cur.min_distance, "delta": delta}]
+        it = 0
+        for it in range(1, max_iter + 1):
+            d, G = model_of(cur)
+            if margin is None:
+                u_new, s_pred, ok = _subproblem(d, G, cur.u, delta, None, unom)
+                pred = s_pred - cur.min_distance
+            else:
+                u_new, _, ok = _subproblem(d, G, cur.u, delta, margin, unom)
+                if not ok:  # restoration: the largest smallest distance in the region
+                    u_new, _, ok = _subproblem(d, G, cur.u, delta, None, unom)
+                lin = d + G @ (u_new - cur.u)
+                pred = merit(cur, margin) - (
+                    float(np.sum((u_new - unom) ** 2))
+                    + mu * float(np.sum(np.maximum(0.0, margin - lin)))
+                )
+            step = float(np.max(np.abs(u_new - cur.u)))
+            if not ok or pred <= 1e-7 or step <= 1e-7:
+                if delta <= 1e-4:
+                    break
                 delta *= 0.25
-        else:
-            last = cur.lines
-            delta *= 0.25
-        history.append({"iteration": it, "min_distance_deg": cur.min_distance, "delta": delta,
-                        "rho": rho})  # fmt: skip
-        note(f"iteration {it}: smallest distance {cur.min_distance:.4f} deg, "
-             f"trust region {delta:.2e}, rho {rho:.2f}")  # fmt: skip
-        if delta < 1e-4:
-            break
-    values = {n: float(v) for n, v in zip(names, lo + cur.u * (hi - lo))}
-    # verification: the lines traced afresh (cold, no cache) at the chosen
-    # parameters, and the distances computed again on them
-    clear_cache()
-    fresh = singular_lines(sub, cur.params, plane=plane)
-    again = clearances(sub, cfgs, cur.params, names, fresh, plane)
-    dists = [min(c.distance_deg for c in again if c.config_deg == cfg) for cfg in cfgs]
-    mine = [min(c.distance_deg for c in cur.clear if c.config_deg == cfg) for cfg in cfgs]
-    verified = {
-        "min_distance_deg": min(dists),
-        "distances_deg": dists,
-        "max_difference_deg": float(max(abs(x - y) for x, y in zip(dists, mine))),
-        "polyline_distances_deg": [
-            nearest_point(fresh, math.radians(a), math.radians(b))[0] * DEG for a, b in cfgs
-        ],
-        "lines": len(fresh),
-        "modes": sorted({ln.mode for ln in fresh}),
-    }
+                continue
+            try:
+                new = evaluate(u_new)
+            except (NumericalError, ConfigurationError):
+                delta *= 0.25
+                last = cur.lines
+                continue
+            actual = merit(cur, margin) - merit(new, margin)
+            rho = actual / pred
+            if rho > 0.1:
+                cur = new
+                last = cur.lines
+                if rho > 0.75 and step >= 0.99 * delta:
+                    delta = min(2.0 * delta, 0.5)
+                elif rho < 0.25:
+                    delta *= 0.25
+            else:
+                last = cur.lines
+                delta *= 0.25
+            history.append({"iteration": it, "min_distance_deg": cur.min_distance,
+                            "delta": delta, "rho": rho})  # fmt: skip
+            note(f"iteration {it}: smallest distance {cur.min_distance:.4f} deg, "
+                 f"trust region {delta:.2e}, rho {rho:.2f}")  # fmt: skip
+            if delta < 1e-4:
+                break
+        return cur, it, history
+
+    def verify(cur: _Evaluation) -> tuple[dict[str, Any], list[float]]:
+        """The lines traced afresh (cold, no cache) at the chosen parameters,
+        and the distances computed again on them."""
+        clear_cache()
+        fresh = singular_lines(sub, cur.params, plane=plane)
+        again = clearances(sub, cfgs, cur.params, names, fresh, plane)
+        dists = [min(c.distance_deg for c in again if c.config_deg == cfg) for cfg in cfgs]
+        mine = [min(c.distance_deg for c in cur.clear if c.config_deg == cfg) for cfg in cfgs]
+        return {
+            "min_distance_deg": min(dists),
+            "distances_deg": dists,
+            "max_difference_deg": float(max(abs(x - y) for x, y in zip(dists, mine))),
+            "polyline_distances_deg": [
+                nearest_point(fresh, math.radians(a), math.radians(b))[0] * DEG for a, b in cfgs
+            ],
+            "lines": len(fresh),
+            "modes": sorted({ln.mode for ln in fresh}),
+        }, dists
+
+    cur, it, history = optimise(margin_deg)
+    verified, dists = verify(cur)
     met = margin_deg is None or min(dists) >= margin_deg - MET_TOL
     if not met:
-        # the margin cannot be met: return the largest smallest distance instead
+        # the margin cannot be met: the largest smallest distance instead, from
+        # the same starting scan
         note(f"the margin of {margin_deg:g} deg is not met: maximising the smallest distance")
-        best_possible = design(sub, keep_clear_deg, bounds, None, params, plane, grid, max_iter,
-                               progress)  # fmt: skip
-        best_possible.margin_deg, best_possible.met = margin_deg, False
-        best_possible.evaluations += evaluations
-        best_possible.seconds = time.perf_counter() - t_start
-        return best_possible
+        cur, it2, history = optimise(None)
+        it += it2
+        verified, dists = verify(cur)
+    values = {n: float(v) for n, v in zip(names, lo + cur.u * (hi - lo))}
     return DesignResult(
         values, nominal, {n: (float(bounds[n][0]), float(bounds[n][1])) for n in names}, cfgs,
         margin_deg, cur.min_distance, cur.clear, bool(met), verified, it, evaluations,

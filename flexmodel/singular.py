@@ -55,6 +55,7 @@ __all__ = [
     "verify_point",
     "singular_points",
     "singular_lines",
+    "trace_line",
     "controllability_number",
     "min_ratio",
     "root_sensitivity",
@@ -362,16 +363,33 @@ def _singular_lines(
     for mode, x0 in seeds:
         if any(ln.mode == mode and _near_polyline(x0[:2], ln, 3 * trace_step) for ln in lines):
             continue
-        arr, closed = trace_curve(sys, x0, p, trace_step, max_points)
-        try:
-            arr = densify(sys, arr, p, step)
-        except NumericalError:
-            # a sharp turn between two traced points (near a reconnection of
-            # the lines): trace again with the fine step, nothing to insert
-            arr, closed = trace_curve(sys, x0, p, step, max_points)
+        arr, closed = trace_line(sys, x0, p, step, max_points)
         lines.append(Line(mode, arr[:, 0], arr[:, 1], closed, names, arr))
     lines.sort(key=lambda ln: (ln.mode, float(wrap(ln.theta2[0]))))
     return tuple(lines)
+
+
+def trace_line(
+    sys: CurveSystem, x0: np.ndarray, p: np.ndarray, step: float, max_points: int = 100_000
+) -> tuple[np.ndarray, bool]:
+    """(points (K, 2 + unknowns), closed) of the line through the point ``x0`` of the curve.
+
+    Traced by continuation with steps of ``max(step, 1.5 deg)``, then
+    densified to ``step`` [rad] by batched Newton; where densification fails
+    (a sharp turn between two traced points, near a reconnection of the
+    lines) traced again with the fine step.
+
+    Raises
+    ------
+    NumericalError
+        If the continuation fails.
+    """
+    arr, closed = trace_curve(sys, x0, p, max(step, math.radians(1.5)), max_points)
+    try:
+        arr = densify(sys, arr, p, step)
+    except NumericalError:
+        arr, closed = trace_curve(sys, x0, p, step, max_points)
+    return arr, closed
 
 
 def clear_cache() -> None:

@@ -43,13 +43,13 @@ from typing import Any
 
 import numpy as np
 
-from .continuation import densify, project, trace_curve, wrap
+from .continuation import densify, project, wrap
 from .errors import ConfigurationError, NumericalError
 from .lines import Line, exact_nearest, nearest_point
 from .modal import batch_matrices, clamped_batch
 from .model import Model, load_model
 from .params import parse_ranges
-from .singular import labelled_system, roots_on_cut, singular_lines
+from .singular import labelled_system, roots_on_cut, singular_lines, trace_line
 
 __all__ = ["SweepResult", "sweep", "parse_vary", "warm_lines", "snake_order"]
 
@@ -109,7 +109,7 @@ def _project_line(sys_, ln: Line, p: np.ndarray, spacing: float, step: float):  
         return None
 
 
-def _retrace_line(sys_, sub, ln: Line, params, plane, p, trace_step, step):  # type: ignore[no-untyped-def]
+def _retrace_line(sys_, sub, ln: Line, params, plane, p, step):  # type: ignore[no-untyped-def]
     """Trace a line afresh from one point of a nearby parameter set's line (or None)."""
     a0, b0 = float(ln.theta2[0]), float(ln.theta3[0])
     mo = sub.modes(plane.theta(a0, b0), params)
@@ -125,8 +125,7 @@ def _retrace_line(sys_, sub, ln: Line, params, plane, p, trace_step, step):  # t
     if x0 is None:
         return None
     try:
-        arr, closed = trace_curve(sys_, x0, p, trace_step, 100_000)
-        arr = densify(sys_, arr, p, step)
+        arr, closed = trace_line(sys_, x0, p, step)
     except NumericalError:
         return None
     if not closed:
@@ -159,7 +158,7 @@ def warm_lines(sub, params, previous: Sequence[Line], plane=None, step_deg: floa
     for ln in previous:
         arr = _project_line(sys_, ln, p, trace_step, step)
         if arr is None:
-            arr = _retrace_line(sys_, sub, ln, params, plane, p, trace_step, step)
+            arr = _retrace_line(sys_, sub, ln, params, plane, p, step)
         if arr is None:
             return None
         out.append(Line(ln.mode, arr[:, 0], arr[:, 1], True, ln.names, arr))
@@ -254,12 +253,11 @@ def _evaluate_chunk(
         per_at = []
         for a_deg, b_deg in at:
             a, b = math.radians(a_deg), math.radians(b_deg)
-            d, _, _, mode = nearest_point(lines, a, b)
             try:  # the exact foot point on the curve, free of the polyline's chord error
-                d_exact, i_line, _ = exact_nearest(sys_, lines, a, b, p)
-                d, mode = d_exact, lines[i_line].mode
-            except NumericalError:
-                pass  # keep the polyline distance (within step^2 * curvature / 8)
+                d, i_line, _ = exact_nearest(sys_, lines, a, b, p)
+                mode = lines[i_line].mode if i_line >= 0 else 0  # no line: inf, mode 0
+            except NumericalError:  # the polyline's (within step^2 * curvature / 8)
+                d, _, _, mode = nearest_point(lines, a, b)
             mo = sub.modes(plane.theta(a, b), par)
             r = dict(row)
             r.update(
