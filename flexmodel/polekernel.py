@@ -51,6 +51,7 @@ __all__ = ["ModesKernel", "modes_kernel", "MODES_CFLAGS"]
 _MODES_SOURCE = r"""
 #include <complex.h>
 #include <float.h>
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -104,8 +105,21 @@ static void fm_balance(double a[NH][NH], double d[NH]) {
 /* and the residual of the eigenpair, |(h - mu) y| / |y|, is at most RQI_RES
    eps |h| (max-norms) */
 #define RQI_RES 1e4
-#define RQI_CONVERGED(st, sp) ((st) <= RQI_TOL || ((st) <= RQI_STOP && (st) <= RQI_RATIO * (sp)))
 #define SEP_TOL 1e-6    /* least relative separation of the poles of a warm start */
+
+/* the lane code uses GCC's vector extensions: one vector of NL = 4 doubles */
+#if NL != 4
+#error "the lane code is written for NL = 4"
+#endif
+typedef double v4 __attribute__((vector_size(32)));
+typedef long long m4 __attribute__((vector_size(32)));
+typedef double v4u __attribute__((vector_size(32), aligned(8)));  /* unaligned access */
+#define LD(p) (*(const v4u*)(p))
+#define ST(p, v) (*(v4u*)(p) = (v))
+static inline v4 vsplat(double x) { return (v4){x, x, x, x}; }
+static inline v4 vsel(m4 m, v4 a, v4 b) { return (v4)((m & (m4)a) | (~m & (m4)b)); }  /* m ? a : b */
+static inline v4 vabs(v4 a) { const m4 sg = {LLONG_MIN, LLONG_MIN, LLONG_MIN, LLONG_MIN}; return (v4)((m4)a & ~sg); }
+static inline v4 vmax(v4 a, v4 b) { return vsel(a > b, a, b); }
 
 /* Householder reduction to upper Hessenberg form of NL matrices at once (lane
    index last, so that every loop over the lanes vectorises); reflectors in v,
@@ -116,45 +130,38 @@ static void fm_balance(double a[NH][NH], double d[NH]) {
    are their eigenvectors in those bases; no cancellation beyond a factor 2. */
 static void fm_hessenberg(double a[NH][NH][NL], double v[NH][NH][NL], double tau[NH][NL],
                           double sg[NH][NL]) {
-    int i, j, k, s;
+    const v4 zero = vsplat(0.0), one = vsplat(1.0);
+    int i, j, k;
     for (k = 0; k < NH - 2; ++k) {
-        double scale[NL], nrm2[NL], alpha[NL], sm[NL];
-        for (s = 0; s < NL; ++s) { scale[s] = 0.0; nrm2[s] = 0.0; }
-        for (i = k + 1; i < NH; ++i)
-            for (s = 0; s < NL; ++s) scale[s] += fabs(a[i][k][s]);
-        for (s = 0; s < NL; ++s) scale[s] = scale[s] > 0.0 ? scale[s] : 1.0;  /* zero column */
-        for (i = k + 1; i < NH; ++i)
-            for (s = 0; s < NL; ++s) {
-                const double t = a[i][k][s] / scale[s];
-                v[k][i][s] = t; nrm2[s] += t * t;
-            }
-        for (s = 0; s < NL; ++s) {
-            const double x0 = v[k][k + 1][s], r = sqrt(nrm2[s]), g = sg[k][s];
-            const double sn = g == 0.0 ? (x0 > 0 ? 1.0 : -1.0) : (g * x0 < -0.5 * r ? -g : g);
-            const double al = -sn * r, den = nrm2[s] - x0 * al;
-            sg[k][s] = sn;
-            v[k][k + 1][s] = x0 - al;
-            tau[k][s] = den > 0.0 ? 1.0 / den : 0.0;  /* 2 / (v^T v); 0: no reflection */
-            alpha[s] = al;
+        v4 scale = zero, nrm2 = zero, x0, r, g, sn, al, den, tk;
+        for (i = k + 1; i < NH; ++i) scale += vabs(LD(a[i][k]));
+        scale = vsel(scale > zero, scale, one);  /* zero column */
+        for (i = k + 1; i < NH; ++i) {
+            const v4 t = LD(a[i][k]) / scale;
+            ST(v[k][i], t); nrm2 += t * t;
         }
+        x0 = LD(v[k][k + 1]); g = LD(sg[k]);
+        r = (v4){sqrt(nrm2[0]), sqrt(nrm2[1]), sqrt(nrm2[2]), sqrt(nrm2[3])};
+        sn = vsel(g == zero, vsel(x0 > zero, one, -one), vsel(g * x0 < vsplat(-0.5) * r, -g, g));
+        al = -sn * r;
+        den = nrm2 - x0 * al;
+        ST(sg[k], sn);
+        ST(v[k][k + 1], x0 - al);
+        tk = vsel(den > zero, one / den, zero);  /* 2 / (v^T v); 0: no reflection */
+        ST(tau[k], tk);
         for (j = k + 1; j < NH; ++j) {
-            for (s = 0; s < NL; ++s) sm[s] = 0.0;
-            for (i = k + 1; i < NH; ++i)
-                for (s = 0; s < NL; ++s) sm[s] += v[k][i][s] * a[i][j][s];
-            for (s = 0; s < NL; ++s) sm[s] *= tau[k][s];
-            for (i = k + 1; i < NH; ++i)
-                for (s = 0; s < NL; ++s) a[i][j][s] -= sm[s] * v[k][i][s];
+            v4 sm = zero;
+            for (i = k + 1; i < NH; ++i) sm += LD(v[k][i]) * LD(a[i][j]);
+            sm *= tk;
+            for (i = k + 1; i < NH; ++i) ST(a[i][j], LD(a[i][j]) - sm * LD(v[k][i]));
         }
-        for (s = 0; s < NL; ++s) a[k + 1][k][s] = alpha[s] * scale[s];
-        for (i = k + 2; i < NH; ++i)
-            for (s = 0; s < NL; ++s) a[i][k][s] = 0.0;
+        ST(a[k + 1][k], al * scale);
+        for (i = k + 2; i < NH; ++i) ST(a[i][k], zero);
         for (i = 0; i < NH; ++i) {
-            for (s = 0; s < NL; ++s) sm[s] = 0.0;
-            for (j = k + 1; j < NH; ++j)
-                for (s = 0; s < NL; ++s) sm[s] += a[i][j][s] * v[k][j][s];
-            for (s = 0; s < NL; ++s) sm[s] *= tau[k][s];
-            for (j = k + 1; j < NH; ++j)
-                for (s = 0; s < NL; ++s) a[i][j][s] -= sm[s] * v[k][j][s];
+            v4 sm = zero;
+            for (j = k + 1; j < NH; ++j) sm += LD(a[i][j]) * LD(v[k][j]);
+            sm *= tk;
+            for (j = k + 1; j < NH; ++j) ST(a[i][j], LD(a[i][j]) - sm * LD(v[k][j]));
         }
     }
 }
@@ -164,7 +171,7 @@ static void fm_hessenberg(double a[NH][NH][NL], double v[NH][NH][NL], double tau
    of h - mu (pivoting between adjacent rows), y = (h - mu)^-1 x,
    z = (h - mu)^-H w, mu <- mu + z^H x / z^H y (the two-sided Rayleigh quotient
    of y and z), x <- y, w <- z (max-norm 1), from the start vectors (x, w).
-   Stops when every lane in use has converged (RQI_CONVERGED).  On return
+   Stops when every lane in use has converged (the criteria above).  On return
    (mr, mi) is the eigenvalue, (xr, xi) and (wr, wi) its right and left
    eigenvectors in Hessenberg coordinates, st the last step relative to |mu|
    (infinite if the iteration broke down) and cv whether it converged.  A
@@ -173,142 +180,135 @@ static void fm_rqi(const double h[NH][NH][NL], const double eps3[NL], const int 
                    double mr[NL], double mi[NL], double xr[NH][NL], double xi[NH][NL],
                    double wr[NH][NL], double wi[NH][NL], double st[NL], int cv[NL],
                    double ur[NH][NH][NL], double ui[NH][NH][NL]) {
-    double lr[NH][NL], li[NH][NL], dr[NH][NL], di[NH][NL];
-    double pv[NH][NL], yr[NH][NL], yi[NH][NL], zr[NH][NL], zi[NH][NL], cr[NH][NL], ci[NH][NL];
-    double ar[NL], ai[NL], sp[NL];
+    v4 lr[NH], li[NH], dr[NH], di[NH], yr[NH], yi[NH], zr[NH], zi[NH], cr[NH], ci[NH];
+    v4 vxr[NH], vxi[NH], vwr[NH], vwi[NH];
+    m4 pv[NH], conv = {0, 0, 0, 0};
+    const v4 zero = vsplat(0.0), one = vsplat(1.0), e3 = LD(eps3);
+    const m4 inuse = {use[0] ? -1 : 0, use[1] ? -1 : 0, use[2] ? -1 : 0, use[3] ? -1 : 0};
+    v4 vmr = LD(mr), vmi = LD(mi), st2 = vsplat(INFINITY), sp2 = vsplat(INFINITY);
     int i, j, k, s, it;
-    for (s = 0; s < NL; ++s) { st[s] = INFINITY; sp[s] = INFINITY; }
+    for (i = 0; i < NH; ++i) {
+        vxr[i] = LD(xr[i]); vxi[i] = LD(xi[i]); vwr[i] = LD(wr[i]); vwi[i] = LD(wi[i]);
+    }
     for (it = 0; it < RQI_MAXIT; ++it) {
-        int done = 1;
+        v4 nr = zero, ni = zero, qr = zero, qi = zero, my = zero, mz = zero, rm = zero, q2, er, ei;
+        m4 done;
         /* LU of h - mu row by row: the pivot row of step k is the row carried
            from step k - 1 or row k + 1 of h - mu, whichever leads with the
            larger entry; the other, less l times the pivot row, is carried on */
-        for (j = 0; j < NH; ++j)
-            for (s = 0; s < NL; ++s) { cr[j][s] = h[0][j][s]; ci[j][s] = 0.0; }
-        for (s = 0; s < NL; ++s) { cr[0][s] -= mr[s]; ci[0][s] = -mi[s]; }
+        for (j = 0; j < NH; ++j) { cr[j] = LD(h[0][j]); ci[j] = zero; }
+        cr[0] -= vmr; ci[0] = -vmi;
         for (k = 0; k < NH; ++k) {
             if (k == NH - 1) {
-                for (s = 0; s < NL; ++s) {
-                    const int zero = cr[k][s] == 0.0 && ci[k][s] == 0.0;
-                    const double a = zero ? eps3[s] : cr[k][s], b = ci[k][s];
-                    const double d = 1.0 / (a * a + b * b);
-                    ur[k][k][s] = a; ui[k][k][s] = b;
-                    dr[k][s] = a * d; di[k][s] = -b * d;
-                }
+                const m4 z = (cr[k] == zero) & (ci[k] == zero);
+                const v4 a = vsel(z, e3, cr[k]), b = ci[k], d = one / (a * a + b * b);
+                ST(ur[k][k], a); ST(ui[k][k], b);
+                dr[k] = a * d; di[k] = -b * d;
                 break;
             }
-            for (s = 0; s < NL; ++s) {  /* the pivot: carried (a) or h[k + 1][k] (b, real) */
-                const double a0 = cr[k][s], a1 = ci[k][s], b0 = h[k + 1][k][s];
-                const int p = fabs(b0) > fabs(a0) + fabs(a1);
-                const double q0 = p ? b0 : a0, q1 = p ? 0.0 : a1, o0 = p ? a0 : b0, o1 = p ? a1 : 0.0;
-                const int zero = q0 == 0.0 && q1 == 0.0;
-                const double e0 = zero ? eps3[s] : q0, d = 1.0 / (e0 * e0 + q1 * q1);
-                pv[k][s] = p ? 1.0 : 0.0;
-                ur[k][k][s] = e0; ui[k][k][s] = q1;
-                dr[k][s] = e0 * d; di[k][s] = -q1 * d;
-                lr[k][s] = o0 * dr[k][s] - o1 * di[k][s];
-                li[k][s] = o0 * di[k][s] + o1 * dr[k][s];
+            {  /* the pivot: carried (a) or h[k + 1][k] (b, real) */
+                const v4 a0 = cr[k], a1 = ci[k], b0 = LD(h[k + 1][k]);
+                const m4 p = vabs(b0) > vabs(a0) + vabs(a1);
+                const v4 q0 = vsel(p, b0, a0), q1 = vsel(p, zero, a1);
+                const v4 o0 = vsel(p, a0, b0), o1 = vsel(p, a1, zero);
+                const m4 z = (q0 == zero) & (q1 == zero);
+                const v4 e0 = vsel(z, e3, q0), d = one / (e0 * e0 + q1 * q1);
+                pv[k] = p;
+                ST(ur[k][k], e0); ST(ui[k][k], q1);
+                dr[k] = e0 * d; di[k] = -q1 * d;
+                lr[k] = o0 * dr[k] - o1 * di[k]; li[k] = o0 * di[k] + o1 * dr[k];
             }
-            for (j = k + 1; j < NH; ++j)
-                for (s = 0; s < NL; ++s) {
-                    const int p = pv[k][s] != 0.0;
-                    const double b0 = h[k + 1][j][s] - (j == k + 1 ? mr[s] : 0.0);
-                    const double b1 = j == k + 1 ? -mi[s] : 0.0;
-                    const double a0 = cr[j][s], a1 = ci[j][s];
-                    const double q0 = p ? b0 : a0, q1 = p ? b1 : a1, o0 = p ? a0 : b0, o1 = p ? a1 : b1;
-                    ur[k][j][s] = q0; ui[k][j][s] = q1;
-                    cr[j][s] = o0 - (lr[k][s] * q0 - li[k][s] * q1);
-                    ci[j][s] = o1 - (lr[k][s] * q1 + li[k][s] * q0);
-                }
+            for (j = k + 1; j < NH; ++j) {
+                const m4 p = pv[k];
+                const v4 b0 = j == k + 1 ? LD(h[k + 1][j]) - vmr : LD(h[k + 1][j]);
+                const v4 b1 = j == k + 1 ? -vmi : zero;
+                const v4 a0 = cr[j], a1 = ci[j];
+                const v4 q0 = vsel(p, b0, a0), q1 = vsel(p, b1, a1);
+                const v4 o0 = vsel(p, a0, b0), o1 = vsel(p, a1, b1);
+                ST(ur[k][j], q0); ST(ui[k][j], q1);
+                cr[j] = o0 - (lr[k] * q0 - li[k] * q1);
+                ci[j] = o1 - (lr[k] * q1 + li[k] * q0);
+            }
         }
         /* right: y = (h - mu)^-1 x */
-        for (i = 0; i < NH; ++i)
-            for (s = 0; s < NL; ++s) { yr[i][s] = xr[i][s]; yi[i][s] = xi[i][s]; }
-        for (k = 0; k < NH - 1; ++k)
-            for (s = 0; s < NL; ++s) {
-                const int p = pv[k][s] != 0.0;
-                const double a0 = yr[k][s], a1 = yi[k][s], b0 = yr[k + 1][s], b1 = yi[k + 1][s];
-                const double c0 = p ? b0 : a0, c1 = p ? b1 : a1, e0 = p ? a0 : b0, e1 = p ? a1 : b1;
-                yr[k][s] = c0; yi[k][s] = c1;
-                yr[k + 1][s] = e0 - (lr[k][s] * c0 - li[k][s] * c1);
-                yi[k + 1][s] = e1 - (lr[k][s] * c1 + li[k][s] * c0);
-            }
+        for (i = 0; i < NH; ++i) { yr[i] = vxr[i]; yi[i] = vxi[i]; }
+        for (k = 0; k < NH - 1; ++k) {
+            const m4 p = pv[k];
+            const v4 a0 = yr[k], a1 = yi[k], b0 = yr[k + 1], b1 = yi[k + 1];
+            const v4 c0 = vsel(p, b0, a0), c1 = vsel(p, b1, a1);
+            const v4 e0 = vsel(p, a0, b0), e1 = vsel(p, a1, b1);
+            yr[k] = c0; yi[k] = c1;
+            yr[k + 1] = e0 - (lr[k] * c0 - li[k] * c1);
+            yi[k + 1] = e1 - (lr[k] * c1 + li[k] * c0);
+        }
         for (i = NH - 1; i >= 0; --i) {
-            for (s = 0; s < NL; ++s) { ar[s] = yr[i][s]; ai[s] = yi[i][s]; }
-            for (j = i + 1; j < NH; ++j)
-                for (s = 0; s < NL; ++s) {
-                    ar[s] -= ur[i][j][s] * yr[j][s] - ui[i][j][s] * yi[j][s];
-                    ai[s] -= ur[i][j][s] * yi[j][s] + ui[i][j][s] * yr[j][s];
-                }
-            for (s = 0; s < NL; ++s) {
-                yr[i][s] = ar[s] * dr[i][s] - ai[s] * di[i][s];
-                yi[i][s] = ar[s] * di[i][s] + ai[s] * dr[i][s];
+            v4 ar = yr[i], ai = yi[i];
+            for (j = i + 1; j < NH; ++j) {
+                const v4 u0 = LD(ur[i][j]), u1 = LD(ui[i][j]);
+                ar -= u0 * yr[j] - u1 * yi[j];
+                ai -= u0 * yi[j] + u1 * yr[j];
             }
+            yr[i] = ar * dr[i] - ai * di[i];
+            yi[i] = ar * di[i] + ai * dr[i];
         }
         /* left: z = (h - mu)^-H w: U^H t = w, then z = (L_1 P_1)^H ... t */
         for (i = 0; i < NH; ++i) {
-            for (s = 0; s < NL; ++s) { ar[s] = wr[i][s]; ai[s] = wi[i][s]; }
-            for (j = 0; j < i; ++j)
-                for (s = 0; s < NL; ++s) {  /* conj(u[j][i]) z[j] */
-                    ar[s] -= ur[j][i][s] * zr[j][s] + ui[j][i][s] * zi[j][s];
-                    ai[s] -= ur[j][i][s] * zi[j][s] - ui[j][i][s] * zr[j][s];
-                }
-            for (s = 0; s < NL; ++s) {  /* times conj(1 / u[i][i]) */
-                zr[i][s] = ar[s] * dr[i][s] + ai[s] * di[i][s];
-                zi[i][s] = ai[s] * dr[i][s] - ar[s] * di[i][s];
+            v4 ar = vwr[i], ai = vwi[i];
+            for (j = 0; j < i; ++j) {  /* conj(u[j][i]) z[j] */
+                const v4 u0 = LD(ur[j][i]), u1 = LD(ui[j][i]);
+                ar -= u0 * zr[j] + u1 * zi[j];
+                ai -= u0 * zi[j] - u1 * zr[j];
             }
+            zr[i] = ar * dr[i] + ai * di[i];  /* times conj(1 / u[i][i]) */
+            zi[i] = ai * dr[i] - ar * di[i];
         }
-        for (k = NH - 2; k >= 0; --k)
-            for (s = 0; s < NL; ++s) {
-                const int p = pv[k][s] != 0.0;
-                const double a0 = zr[k][s] - (lr[k][s] * zr[k + 1][s] + li[k][s] * zi[k + 1][s]);
-                const double a1 = zi[k][s] - (lr[k][s] * zi[k + 1][s] - li[k][s] * zr[k + 1][s]);
-                const double b0 = zr[k + 1][s], b1 = zi[k + 1][s];
-                zr[k][s] = p ? b0 : a0; zi[k][s] = p ? b1 : a1;
-                zr[k + 1][s] = p ? a0 : b0; zi[k + 1][s] = p ? a1 : b1;
-            }
-        /* mu += z^H x / z^H y; the vectors scaled to max-norm 1 */
-        {
-            double nr[NL], ni[NL], qr[NL], qi[NL], my[NL], mz[NL];
-            for (s = 0; s < NL; ++s) { nr[s] = ni[s] = qr[s] = qi[s] = my[s] = mz[s] = 0.0; }
-            for (i = 0; i < NH; ++i)
-                for (s = 0; s < NL; ++s) {
-                    nr[s] += zr[i][s] * xr[i][s] + zi[i][s] * xi[i][s];
-                    ni[s] += zr[i][s] * xi[i][s] - zi[i][s] * xr[i][s];
-                    qr[s] += zr[i][s] * yr[i][s] + zi[i][s] * yi[i][s];
-                    qi[s] += zr[i][s] * yi[i][s] - zi[i][s] * yr[i][s];
-                    my[s] = fmax(my[s], fabs(yr[i][s]) + fabs(yi[i][s]));
-                    mz[s] = fmax(mz[s], fabs(zr[i][s]) + fabs(zi[i][s]));
-                }
-            double er[NL], ei[NL], rm[NL];
-            for (s = 0; s < NL; ++s) {
-                const double q2 = qr[s] * qr[s] + qi[s] * qi[s];
-                er[s] = (nr[s] * qr[s] + ni[s] * qi[s]) / q2;
-                ei[s] = (ni[s] * qr[s] - nr[s] * qi[s]) / q2;
-                rm[s] = 0.0;
-            }
-            for (i = 0; i < NH; ++i)  /* residual (h - mu_new) y = x - step y */
-                for (s = 0; s < NL; ++s) {
-                    const double a0 = xr[i][s] - (er[s] * yr[i][s] - ei[s] * yi[i][s]);
-                    const double a1 = xi[i][s] - (er[s] * yi[i][s] + ei[s] * yr[i][s]);
-                    rm[s] = fmax(rm[s], fabs(a0) + fabs(a1));
-                }
-            for (s = 0; s < NL; ++s) {
-                mr[s] += er[s]; mi[s] += ei[s];
-                st[s] = hypot(er[s], ei[s]) / hypot(mr[s], mi[s]);
-                if (!(st[s] <= DBL_MAX)) st[s] = INFINITY;  /* NaN: broke down */
-                cv[s] = RQI_CONVERGED(st[s], sp[s]) && rm[s] <= RQI_RES * eps3[s] * my[s];
-                sp[s] = st[s];
-                my[s] = 1.0 / my[s]; mz[s] = 1.0 / mz[s];
-                if (use[s] && !cv[s]) done = 0;
-            }
-            for (i = 0; i < NH; ++i)
-                for (s = 0; s < NL; ++s) {
-                    xr[i][s] = yr[i][s] * my[s]; xi[i][s] = yi[i][s] * my[s];
-                    wr[i][s] = zr[i][s] * mz[s]; wi[i][s] = zi[i][s] * mz[s];
-                }
+        for (k = NH - 2; k >= 0; --k) {
+            const m4 p = pv[k];
+            const v4 a0 = zr[k] - (lr[k] * zr[k + 1] + li[k] * zi[k + 1]);
+            const v4 a1 = zi[k] - (lr[k] * zi[k + 1] - li[k] * zr[k + 1]);
+            const v4 b0 = zr[k + 1], b1 = zi[k + 1];
+            zr[k] = vsel(p, b0, a0); zi[k] = vsel(p, b1, a1);
+            zr[k + 1] = vsel(p, a0, b0); zi[k + 1] = vsel(p, a1, b1);
         }
-        if (done) break;
+        /* mu += z^H x / z^H y; residual (h - mu_new) y = x - step y; the
+           vectors scaled to max-norm 1 */
+        for (i = 0; i < NH; ++i) {
+            nr += zr[i] * vxr[i] + zi[i] * vxi[i];
+            ni += zr[i] * vxi[i] - zi[i] * vxr[i];
+            qr += zr[i] * yr[i] + zi[i] * yi[i];
+            qi += zr[i] * yi[i] - zi[i] * yr[i];
+            my = vmax(my, vabs(yr[i]) + vabs(yi[i]));
+            mz = vmax(mz, vabs(zr[i]) + vabs(zi[i]));
+        }
+        q2 = qr * qr + qi * qi;
+        er = (nr * qr + ni * qi) / q2;
+        ei = (ni * qr - nr * qi) / q2;
+        for (i = 0; i < NH; ++i) {
+            const v4 a0 = vxr[i] - (er * yr[i] - ei * yi[i]);
+            const v4 a1 = vxi[i] - (er * yi[i] + ei * yr[i]);
+            rm = vmax(rm, vabs(a0) + vabs(a1));
+        }
+        vmr += er; vmi += ei;
+        st2 = (er * er + ei * ei) / (vmr * vmr + vmi * vmi);  /* NaN: broke down */
+        conv = ((st2 <= vsplat(RQI_TOL * RQI_TOL))
+                | ((st2 <= vsplat(RQI_STOP * RQI_STOP)) & (st2 <= vsplat(RQI_RATIO * RQI_RATIO) * sp2)))
+               & (rm <= vsplat(RQI_RES) * e3 * my);
+        sp2 = st2;
+        my = one / my; mz = one / mz;
+        for (i = 0; i < NH; ++i) {
+            vxr[i] = yr[i] * my; vxi[i] = yi[i] * my;
+            vwr[i] = zr[i] * mz; vwi[i] = zi[i] * mz;
+        }
+        done = ~inuse | conv;
+        if (done[0] && done[1] && done[2] && done[3]) break;
+    }
+    ST(mr, vmr); ST(mi, vmi);
+    for (i = 0; i < NH; ++i) {
+        ST(xr[i], vxr[i]); ST(xi[i], vxi[i]); ST(wr[i], vwr[i]); ST(wi[i], vwi[i]);
+    }
+    for (s = 0; s < NL; ++s) {
+        cv[s] = conv[s] != 0;
+        st[s] = st2[s] <= DBL_MAX ? sqrt(st2[s]) : INFINITY;
     }
 }
 
@@ -641,19 +641,18 @@ static int fm_clamped(const double* Mf, const double* Kf, double lamc[NM], doubl
 /* the first NQ rows of the Hessenberg reductions' orthogonal factors
    Q = H_0 H_1 ... (rows, as columns: H_{NH-3} ... H_0 e_i) */
 static void fm_qrows(const double v[NH][NH][NL], const double tau[NH][NL], double q[NQ][NH][NL]) {
-    int i, j, k, s;
+    const v4 zero = vsplat(0.0);
+    int i, j, k;
     for (i = 0; i < NQ; ++i) {
-        for (j = 0; j < NH; ++j)
-            for (s = 0; s < NL; ++s) q[i][j][s] = i == j;
+        v4 e[NH];
+        for (j = 0; j < NH; ++j) e[j] = vsplat(i == j ? 1.0 : 0.0);
         for (k = 0; k < NH - 2; ++k) {
-            double sm[NL];
-            for (s = 0; s < NL; ++s) sm[s] = 0.0;
-            for (j = k + 1; j < NH; ++j)
-                for (s = 0; s < NL; ++s) sm[s] += v[k][j][s] * q[i][j][s];
-            for (s = 0; s < NL; ++s) sm[s] *= tau[k][s];
-            for (j = k + 1; j < NH; ++j)
-                for (s = 0; s < NL; ++s) q[i][j][s] -= sm[s] * v[k][j][s];
+            v4 sm = zero;
+            for (j = k + 1; j < NH; ++j) sm += LD(v[k][j]) * e[j];
+            sm *= LD(tau[k]);
+            for (j = k + 1; j < NH; ++j) e[j] -= sm * LD(v[k][j]);
         }
+        for (j = 0; j < NH; ++j) ST(q[i][j], e[j]);
     }
 }
 
