@@ -622,22 +622,19 @@ def assign_modes(poles: np.ndarray, score: np.ndarray) -> dict[str, np.ndarray]:
     """
     N, m, n = score.shape
     s = np.where(np.isfinite(score), score, 0.0)
-    tot = s.sum(axis=1)  # (N, n)
+    tot = s[:, 0, :].copy()  # (N, n): sum over the modes, in order
+    for i in range(1, m):
+        tot += s[:, i, :]
     total = np.where(np.isfinite(score[:, 0, :]), tot, -np.inf)
     top = np.argsort(-total, axis=1)[:, :m]  # (N, m) the vibration poles
     # the fractions of the vibration poles' columns only
     stop = np.take_along_axis(s, top[:, None, :].repeat(m, axis=1), axis=2)  # (N, m, m)
     ftop = stop / np.maximum(np.take_along_axis(tot, top, axis=1), 1e-300)[:, None, :]
     pick = np.zeros((N, m), dtype=int)
-    if m <= 4:  # all permutations, vectorised over the batch
-        best = np.full(N, -np.inf)
-        for perm in permutations(range(m), m):
-            tot = sum(ftop[:, i, perm[i]] for i in range(m))
-            better = tot > best
-            best = np.where(better, tot, best)
-            pick[better] = np.take_along_axis(
-                top, np.array(perm)[None, :].repeat(N, axis=0), axis=1
-            )[better]
+    if m <= 4:  # all permutations, vectorised over the batch (the first best)
+        perms = np.array(list(permutations(range(m), m)))  # (P, m)
+        sums = np.stack([sum(ftop[:, i, perm[i]] for i in range(m)) for perm in perms])
+        pick = np.take_along_axis(top, perms[np.argmax(sums, axis=0)], axis=1)
     else:  # the same maximum by the Hungarian method, point by point
         for k in range(N):
             rows, cols = scipy.optimize.linear_sum_assignment(-ftop[k])
