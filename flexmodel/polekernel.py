@@ -19,7 +19,8 @@ The poles come from one of two methods:
   (``O(n^2)`` per step, with LU factors of adjacent-row pivoting).  A warm
   start is accepted only if every pole converged (its last step at most
   ``1e-13`` of its size, or at most ``1e-8`` and ``1e-3`` of the step before)
-  with a residual ``|(H - mu) y| <= 1e4 eps |H| |y|``, all ``n`` lie in the
+  with a residual ``|(H - mu) y| <= 1e4 eps |H| |y|`` (max-norms of the
+  vectors, ``|H|`` the sum of the Hessenberg form's ``|h_ij|``), all ``n`` lie in the
   open left half-plane and are pairwise distinct (relative separation
   ``1e-6``).  Then they are the ``n`` stable eigenvalues of ``H``, which has
   exactly ``n``.  Otherwise the configuration is computed cold.
@@ -102,8 +103,8 @@ static void fm_balance(double a[NH][NH], double d[NH]) {
 #define RQI_TOL 1e-13
 #define RQI_STOP 1e-8
 #define RQI_RATIO 1e-3
-/* and the residual of the eigenpair, |(h - mu) y| / |y|, is at most RQI_RES
-   eps |h| (max-norms) */
+/* and the residual of the eigenpair, |(h - mu) y| / |y| (max-norms), is at
+   most RQI_RES eps sum |h_ij| */
 #define RQI_RES 1e4
 #define SEP_TOL 1e-6    /* least relative separation of the poles of a warm start */
 
@@ -173,12 +174,11 @@ static void fm_hessenberg(double a[NH][NH][NL], double v[NH][NH][NL], double tau
    of y and z), x <- y, w <- z (max-norm 1), from the start vectors (x, w).
    Stops when every lane in use has converged (the criteria above).  On return
    (mr, mi) is the eigenvalue, (xr, xi) and (wr, wi) its right and left
-   eigenvectors in Hessenberg coordinates, st the last step relative to |mu|
-   (infinite if the iteration broke down) and cv whether it converged.  A
-   real shift stays real.  ur, ui: workspace. */
+   eigenvectors in Hessenberg coordinates and cv whether it converged (not if
+   the iteration broke down).  A real shift stays real.  ur, ui: workspace. */
 static void fm_rqi(const double h[NH][NH][NL], const double eps3[NL], const int use[NL],
                    double mr[NL], double mi[NL], double xr[NH][NL], double xi[NH][NL],
-                   double wr[NH][NL], double wi[NH][NL], double st[NL], int cv[NL],
+                   double wr[NH][NL], double wi[NH][NL], int cv[NL],
                    double ur[NH][NH][NL], double ui[NH][NH][NL]) {
     v4 lr[NH], li[NH], dr[NH], di[NH], yr[NH], yi[NH], zr[NH], zi[NH], cr[NH], ci[NH];
     v4 vxr[NH], vxi[NH], vwr[NH], vwi[NH];
@@ -306,10 +306,7 @@ static void fm_rqi(const double h[NH][NH][NL], const double eps3[NL], const int 
     for (i = 0; i < NH; ++i) {
         ST(xr[i], vxr[i]); ST(xi[i], vxi[i]); ST(wr[i], vwr[i]); ST(wi[i], vwi[i]);
     }
-    for (s = 0; s < NL; ++s) {
-        cv[s] = conv[s] != 0;
-        st[s] = st2[s] <= DBL_MAX ? sqrt(st2[s]) : INFINITY;
-    }
+    for (s = 0; s < NL; ++s) cv[s] = conv[s] != 0;
 }
 
 /* eigenvalues of an upper Hessenberg matrix: Francis double-shift QR (EISPACK
@@ -756,13 +753,13 @@ struct fm_ws {
 static void fm_block(const double* plant, long stride, const double* Q, const double* Rinv,
                      double* poles, double* score, double* rho, int* status, long k0, long cnt,
                      int warm, long counts[3]) {
-    struct fm_ws* w = malloc(sizeof(struct fm_ws));
+    struct fm_ws* w = calloc(1, sizeof(struct fm_ws));  /* zeros: idle lanes read no garbage */
     double (*Hl)[NH][NL], (*Vl)[NH][NL], (*Qr)[NH][NL];
     double (*yr)[NH][NL], (*yi)[NH][NL], (*zr)[NH][NL], (*zi)[NH][NL];  /* right, left */
     double taul[NH][NL], sgn[NH][NL], eps3[NL];
     double D[NL][NH], lamc[NL][NM], phi[NL][NM][NM];
     double sr[NL][NS], si[NL][NS], pr[NL][NS], pi[NL][NS];  /* the last two points' poles */
-    double mr[NS][NL], mi[NS][NL], st[NS][NL];
+    double mr[NS][NL], mi[NS][NL];
     int nr[NL], have[NL], hp[NL], vok[NL], fails[NL], cold[NL], act[NL], use[NS][NL], cv[NS][NL];
     long lo[NL], len[NL], per = (cnt + NL - 1) / NL, t;
     int s, r, i, j;
@@ -839,7 +836,7 @@ static void fm_block(const double* plant, long stride, const double* Q, const do
             for (s = 0; s < NL; ++s)
                 if (!use[r][s]) { mr[r][s] = mr[r][ref]; mi[r][s] = mi[r][ref]; }
             fm_rqi((const double (*)[NH][NL])Hl, eps3, use[r], mr[r], mi[r], yr[r], yi[r], zr[r], zi[r],
-                   st[r], cv[r], w->ur, w->ui);
+                   cv[r], w->ur, w->ui);
         }
         for (s = 0; s < NL; ++s) {
             const long k = k0 + lo[s] + t;
@@ -960,6 +957,14 @@ class ModesKernel:
         was rejected (then computed by QR).
         """
         rs = np.ascontiguousarray(rows, dtype=np.float64)
+        need = self.n * self.n + self.n * self.nj + 2 * self.nq * self.nq
+        if rs.ndim != 2 or rs.shape[1] < need:
+            raise ValueError(f"rows must be (N, >= {need}) (A, B, M, K), got {rs.shape}")
+        if np.shape(Q) != (self.n, self.n) or np.shape(R) != (self.nj, self.nj):
+            raise ValueError(
+                f"Q must be {self.n} x {self.n} and R {self.nj} x {self.nj}, "
+                f"got {np.shape(Q)} and {np.shape(R)}"
+            )
         N = rs.shape[0]
         qf = np.asfortranarray(Q, dtype=np.float64)
         rinv = np.asfortranarray(np.linalg.inv(np.asarray(R, dtype=np.float64)))

@@ -268,6 +268,14 @@ def test_points_the_kernel_refuses_take_the_numpy_path(pole_kernel, monkeypatch,
         np.testing.assert_array_equal(got[k][::3], ref[k][::3])  # the numpy numbers
 
 
+def test_pole_kernel_refuses_rows_or_weights_of_the_wrong_shape(pole_kernel, rng):
+    rows, Q, R = _kernel_rows(PLANE.theta(*rng.uniform(-np.pi, np.pi, (2, 4))))
+    with pytest.raises(ValueError, match="rows must be"):
+        pole_kernel(rows[:, :20], Q, R)
+    with pytest.raises(ValueError, match="Q must be"):
+        pole_kernel(rows, Q[:3, :3], R)
+
+
 def test_no_compiler_no_pole_kernel(monkeypatch):
     monkeypatch.setattr(polekernel, "compiler_available", lambda: None)
     assert polekernel.modes_kernel(7, 3, 1, 2) is None
