@@ -31,6 +31,7 @@ __all__ = [
     "not_utf8",
     "MAX_SEGMENTS",
     "MAX_COORDINATES",
+    "BRYSON_UNITS",
     "meaning_key",
     "code_version",
 ]
@@ -51,7 +52,26 @@ _REQUIRED = {
 
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _AXES = ("x", "y", "z")
-_TOP_KEYS = {"name", "title", "gravity", "parameters", "chain", "coordinates", "subsystems"}
+_TOP_KEYS = {
+    "name",
+    "title",
+    "gravity",
+    "parameters",
+    "chain",
+    "coordinates",
+    "subsystems",
+    "bryson",
+}
+#: The optional ``[bryson]`` table: the maxima of Bryson's rule of the default LQ
+#: weights, by key, with their units (a number each, > 0).
+BRYSON_UNITS = {
+    "theta": "rad",
+    "e": "m",
+    "dtheta": "rad/s",
+    "de": "m/s",
+    "u": "rad/s",
+    "v": "rad/s^2",
+}
 _JOINT_KEYS = {"joint", "axis", "inertia", "servo_gain"}
 _LINK_KEYS = {
     "link",
@@ -139,6 +159,8 @@ class Description:
     subsystems: tuple[tuple[str, tuple[str, ...]], ...]
     source: str
     sha256: str
+    #: The ``[bryson]`` table, (key, value) pairs in :data:`BRYSON_UNITS` order.
+    bryson: tuple[tuple[str, float], ...] = ()
 
     @property
     def joints(self) -> tuple[Joint, ...]:
@@ -177,6 +199,8 @@ def meaning_key(desc: Description) -> str:
         "redefinitions": [dataclasses.asdict(r) for r in desc.redefinitions],
         "subsystems": [list(s) for s in desc.subsystems],
     }
+    if desc.bryson:  # (absent: the key of every description without it is unchanged)
+        content["bryson"] = [list(kv) for kv in desc.bryson]
     text = json.dumps(_normal(content), sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -304,6 +328,7 @@ class _Parser:
             )
         redefs = self.parse_redefinitions(data.get("coordinates", {}))
         subs = self.parse_subsystems(data.get("subsystems", {}), chain)
+        bryson = self.parse_bryson(data.get("bryson", {}))
         self.check_generated_names(chain, redefs)
         return Description(
             name=name,
@@ -315,7 +340,29 @@ class _Parser:
             subsystems=subs,
             source=text,
             sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
+            bryson=bryson,
         )
+
+    def parse_bryson(self, table: Any) -> tuple[tuple[str, float], ...]:
+        if not isinstance(table, dict):
+            raise self.fail("[bryson] must be a table of numbers (theta = 0.1, e = 0.005, ...)")
+        self.keys(table, set(BRYSON_UNITS), "[bryson]")
+        out = []
+        for key, unit in BRYSON_UNITS.items():
+            if key not in table:
+                continue
+            value = table[key]
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not math.isfinite(value)
+                or value <= 0
+            ):
+                raise self.fail(
+                    f"[bryson] {key} must be a positive finite number [{unit}], got {value!r}"
+                )
+            out.append((key, float(value)))
+        return tuple(out)
 
     def parse_parameters(self, table: Any) -> None:
         if not isinstance(table, dict) or not table:

@@ -126,6 +126,8 @@ def metadata(model: ChainModel, blocks: list[Block], uncoupled: list[int]) -> di
         "subsystems": subs,
         "uncoupled": tuple(str(model.q[i]) for i in uncoupled),
         "notes": tuple(model.notes),
+        # (only when the description has a [bryson] table: the others' METADATA unchanged)
+        **({"bryson": dict(desc.bryson)} if desc.bryson else {}),
     }
 
 

@@ -220,7 +220,7 @@ def test_step_json_and_plot(capsys, tmp_path):
     d = json.loads(out)
     assert d["theta2_deg"] == -10 and d["theta3_deg"] == 41 and d["law"] == "structured"
     assert d["model"] == "flebot2"
-    assert d["theta1_deg"][-1] == pytest.approx(10, abs=0.2)
+    assert d["theta1_response_deg"][-1] == pytest.approx(10, abs=0.2)
     assert d["identified"][0]["zeta"] < 0.02 < d["modes"][1]["zeta"]
 
 

@@ -295,6 +295,8 @@ def test_poles_reports_every_uncontrollable_pair(tmp_path, capsys):
 # ---------------------------------------------------------------------------
 
 A_JSON = ["--theta2", "-10", "--theta3", "41", "--json"]
+#: a short step (its options change the answer within half a second)
+STEP = [*A_JSON[:-1], "--duration", "0.5", "--json"]
 #: command -> (baseline arguments, {option: arguments with another value of that option}); a
 #: pair (arguments, reference arguments) compares with its own reference instead
 VARIANTS: dict[str, tuple[list[str], dict[str, Any]]] = {
@@ -330,6 +332,7 @@ VARIANTS: dict[str, tuple[list[str], dict[str, Any]]] = {
         "--theta2": ["poles", "--theta2", "-12", "--theta3", "41", "--json"],
         "--theta3": ["poles", "--theta2", "-10", "--theta3", "45", "--json"],
         "--law": ["poles", "--law", "structured", *A_JSON],
+        "--bryson": ["poles", "--bryson", "e=0.01", *A_JSON],
         "--set": ["poles", "--set", "EI2=40", *A_JSON],
         "--model": ["poles", "--model", "arm3", "--theta4", "0", *A_JSON],
     }),
@@ -347,8 +350,26 @@ VARIANTS: dict[str, tuple[list[str], dict[str, Any]]] = {
         "--theta2": ["sensitivity", "--theta2", "-12", "--theta3", "41", "--json"],
         "--theta3": ["sensitivity", "--theta2", "-10", "--theta3", "45", "--json"],
         "--mode": ["sensitivity", "--mode", "2", *A_JSON],
+        "--bryson": ["sensitivity", "--bryson", "de=0.3", *A_JSON],
         "--set": ["sensitivity", "--set", "EI2=40", *A_JSON],
         "--model": ["sensitivity", "--model", "arm3", "--theta4", "0", *A_JSON],
+    }),
+    "models": (["models", "--json"], {"--model": ["models", "--model", "arm3", "--json"]}),
+    "step": (["step", *STEP], {
+        "--subsystem": ["step", "--subsystem", "vertical", *STEP],
+        "--theta1": ["step", "--theta1", "30", *STEP],
+        "--theta2": ["step", "--theta2", "-12", "--theta3", "41", "--duration", "0.5", "--json"],
+        "--theta3": ["step", "--theta2", "-10", "--theta3", "45", "--duration", "0.5", "--json"],
+        "--point": ["step", "--point", "B", "--duration", "0.5", "--json"],
+        "--law": ["step", "--law", "lqr", *STEP],
+        "--duration": ["step", "--theta2", "-10", "--theta3", "41", "--duration", "0.6", "--json"],
+        "--shaper": ["step", "--shaper", "zv", *STEP],
+        "--vtol": (["step", "--shaper", "zv", "--vtol", "0.02", *STEP],
+                   ["step", "--shaper", "zv", *STEP]),
+        "--bryson": ["step", "--bryson", "e=0.01", *STEP],
+        "--set": ["step", "--set", "EI2=40", *STEP],
+        "--plot": ["step", "--plot", "PLOT.png", *STEP],
+        "--model": ["step", "--model", "arm3", "--theta4", "0", *STEP],
     }),
 }  # fmt: skip
 #: Options that change how the answer is printed, not what it is.
@@ -378,13 +399,14 @@ def _answer(capsys, argv: list[str]) -> tuple[int, str]:
 
 
 @pytest.mark.parametrize("command", sorted(VARIANTS))
-def test_every_option_changes_the_answer_or_is_refused(capsys, command):
+def test_every_option_changes_the_answer_or_is_refused(capsys, command, tmp_path, monkeypatch):
     """Each option of the command, given a different value, changes its JSON (or exits 2).
 
     The table must name every option the command has, so a new option that is
     parsed and then ignored makes this test fail until it is added here.
     """
     base_argv, variants = VARIANTS[command]
+    monkeypatch.chdir(tmp_path)  # (a --plot writes there)
     assert set(variants) | FORMAT_ONLY == _options(command), "every option in the table"
     code, base = _answer(capsys, base_argv)
     assert code == 0

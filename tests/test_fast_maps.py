@@ -25,7 +25,7 @@ from flexmodel.analysis import maps
 from flexmodel.analysis.controllability import sigma_values_function
 from flexmodel.control import pole_maps
 from flexmodel.control.assignment import assign_modes
-from flexmodel.control.lq import default_weights
+from flexmodel.control.weights import default_weights
 from flexmodel.core.errors import FlexmodelPerformanceWarning
 from flexmodel.numerics import batch as compiled
 from flexmodel.numerics import build

@@ -1,6 +1,7 @@
 """Feedback: the design plant, its laws and the closed loop.
 
-The design plant (:mod:`~flexmodel.control.plant`), LQR with Bryson weights and the
+The design plant (:mod:`~flexmodel.control.plant`), Bryson's-rule weights with scales
+from the model (:mod:`~flexmodel.control.weights`), LQR and the
 stabilisability test (:mod:`~flexmodel.control.lq`), the structured law of Eq. (14)
 (:mod:`~flexmodel.control.structured_law`), pole-to-mode assignment
 (:mod:`~flexmodel.control.assignment`), the closed loop and its step response
@@ -21,14 +22,11 @@ from flexmodel.control.loop import (
 )
 from flexmodel.control.lq import (
     AXIS_TOL,
-    BRYSON_MAX,
     KRONECKER_MAX,
     STABILIZABILITY_TOL,
     LQResult,
     NotStabilizableError,
-    Weights,
     check_stabilizable,
-    default_weights,
     joint_pi_gain,
     lqr,
     lyapunov,
@@ -57,6 +55,19 @@ from flexmodel.control.sampled import (
 )
 from flexmodel.control.sensitivity import closed_loop_sensitivities
 from flexmodel.control.structured_law import StructuredResult, structured
+from flexmodel.control.weights import (
+    BRYSON_MAX,
+    BRYSON_UNITS,
+    DEFLECTION_FRACTION,
+    SMALL_DEFLECTION_FRACTION,
+    LargeDeflectionWarning,
+    Weights,
+    bryson_scales,
+    default_weights,
+    deflection_report,
+    link_lengths,
+    warn_large_deflection,
+)
 
 __all__ = [
     "SampledLoop",
@@ -76,6 +87,14 @@ __all__ = [
     "NotStabilizableError",
     "Weights",
     "default_weights",
+    "BRYSON_UNITS",
+    "DEFLECTION_FRACTION",
+    "SMALL_DEFLECTION_FRACTION",
+    "LargeDeflectionWarning",
+    "bryson_scales",
+    "deflection_report",
+    "link_lengths",
+    "warn_large_deflection",
     "lyapunov_function",
     "lyapunov",
     "stabilizability_measure",

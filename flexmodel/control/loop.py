@@ -26,9 +26,10 @@ import numpy as np
 import scipy.linalg
 
 from flexmodel.control.assignment import ModePole, closed_loop_modes
-from flexmodel.control.lq import LQResult, NotStabilizableError, Weights, default_weights, lqr
+from flexmodel.control.lq import LQResult, NotStabilizableError, lqr
 from flexmodel.control.plant import design_plant
 from flexmodel.control.structured_law import StructuredResult, structured
+from flexmodel.control.weights import Weights, default_weights
 from flexmodel.core.errors import ConfigurationError
 from flexmodel.core.model import Config, Subsystem
 from flexmodel.core.params import Parameters
@@ -136,7 +137,7 @@ def closed_loop(
     _law(law)
     theta = sub.theta(config)
     par = sub.model.Params() if params is None else params
-    w = default_weights(sub) if weights is None else weights
+    w = default_weights(sub, par) if weights is None else weights
     A, B = design_plant(sub, theta, par)
     try:
         res = lqr(A, B, w.Q, w.R) if law == "lqr" else structured(A, B, w.Q, w.R, sub.n_joints)

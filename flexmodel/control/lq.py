@@ -2,8 +2,8 @@
 
 The cost is ``J = int x^T Q x + v^T R v dt`` on the design plant of
 :mod:`flexmodel.control.plant`, averaged over ``x(0)`` with covariance
-``X0 = I``: ``J = trace(P X0)``.  :func:`default_weights` gives ``Q`` and ``R``
-by Bryson's rule.
+``X0 = I``: ``J = trace(P X0)``.  :func:`~flexmodel.control.weights.default_weights`
+gives ``Q`` and ``R`` by Bryson's rule.
 
 :func:`lqr` is the unrestricted optimum ``v = -K x``, by Newton-Kleinman
 iterations started from the Hamiltonian's stabilising gain.  Their Lyapunov
@@ -31,8 +31,9 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
+# (re-exported: their home was this module before the scales came from the model)
+from flexmodel.control.weights import BRYSON_MAX, Weights, default_weights
 from flexmodel.core.errors import FlexmodelError, NumericalError
-from flexmodel.core.model import Subsystem
 
 __all__ = [
     "KRONECKER_MAX",
@@ -86,55 +87,6 @@ class NotStabilizableError(FlexmodelError):
         super().__init__(message)
         self.poles = poles
         self.measure = measure
-
-
-@dataclass(frozen=True)
-class Weights:
-    """LQ weights ``Q`` (n x n, on ``x = [q; q'; u]``) and ``R`` (nj x nj).
-
-    Parameters
-    ----------
-    Q : ndarray (n, n)
-        The state weight [1/SI unit^2 of each state].
-    R : ndarray (nj, nj)
-        The input weight [1/(rad/s^2)^2].
-    """
-
-    Q: np.ndarray
-    R: np.ndarray
-
-
-#: Bryson's rule maxima of the default weights: joint angle [rad], elastic
-#: deflection [m], joint rate [rad/s], deflection rate [m/s], command [rad/s],
-#: command rate [rad/s^2].
-BRYSON_MAX = {"theta": 0.1, "e": 0.005, "dtheta": 1.0, "de": 0.15, "u": 1.0, "v": 10.0}
-
-
-def default_weights(sub: Subsystem) -> Weights:
-    """Bryson's-rule weights ``Q = diag(1/x_max^2)``, ``R = diag(1/v_max^2)``.
-
-    With :data:`BRYSON_MAX`: 0.1 rad per joint angle, 5 mm per elastic
-    deflection, 1 rad/s per joint rate, 0.15 m/s per deflection rate, 1 rad/s
-    per velocity command and 10 rad/s^2 per command rate.
-
-    Parameters
-    ----------
-    sub : Subsystem
-        The subsystem.
-
-    Returns
-    -------
-    Weights
-        Bryson's-rule ``Q`` and ``R``.
-    """
-    nj, m = sub.n_joints, sub.n_elastic
-    mx = BRYSON_MAX
-    diag = (
-        [mx["theta"]] * nj + [mx["e"]] * m + [mx["dtheta"]] * nj + [mx["de"]] * m + [mx["u"]] * nj
-    )
-    Q = np.diag(1.0 / np.square(diag))
-    R = np.eye(nj) / mx["v"] ** 2
-    return Weights(Q, R)
 
 
 @cache

@@ -33,8 +33,9 @@ import numpy as np
 from flexmodel.analysis.maps import plane_configurations, save_map
 from flexmodel.control.assignment import assign_modes, mode_scores
 from flexmodel.control.loop import closed_loop
-from flexmodel.control.lq import AXIS_TOL, STABILIZABILITY_TOL, Weights, default_weights
+from flexmodel.control.lq import AXIS_TOL, STABILIZABILITY_TOL
 from flexmodel.control.plant import plant_function
+from flexmodel.control.weights import Weights, default_weights
 from flexmodel.core.errors import ConfigurationError
 from flexmodel.core.model import Plane, Subsystem
 from flexmodel.core.params import Parameters
@@ -178,7 +179,7 @@ def closed_loop_modes_grid(
     """
     shape, th, plane = plane_configurations(sub, a, b, plane)
     p = sub.model.pvec(params)
-    w = default_weights(sub) if weights is None else weights
+    w = default_weights(sub, params) if weights is None else weights
     n = len(th)
     label = f"closed-loop pole map ({sub.name}): {n} configurations"
     with Timed(label, progress and n / _RATE > 1.0):

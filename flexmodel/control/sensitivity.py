@@ -22,8 +22,8 @@ import numpy as np
 import scipy.linalg
 
 from flexmodel.control.assignment import assign_modes, mode_scores
-from flexmodel.control.lq import Weights, default_weights
 from flexmodel.control.plant import plant_function
+from flexmodel.control.weights import Weights, default_weights
 from flexmodel.core.errors import ConfigurationError
 from flexmodel.core.model import Config, Subsystem
 from flexmodel.core.params import Parameters
@@ -76,7 +76,7 @@ def closed_loop_sensitivities(
         as a closed-loop pole: no gain moves it).
     """
     theta, p = sub.arguments(config, params)
-    w = default_weights(sub) if weights is None else weights
+    w = default_weights(sub, params) if weights is None else weights
     A, B, dA, dB = (np.array(x) for x in _mk_hamiltonian(sub)(theta, p))
     n, nj = A.shape[0], B.shape[1]
     Rinv = np.linalg.inv(w.R)

@@ -247,6 +247,9 @@ class ModelMetadata:
         Coordinates in no subsystem.
     notes : tuple of str
         The derivation's notes.
+    bryson : mapping of str to float
+        The description's ``[bryson]`` table (the maxima of Bryson's rule of
+        the default LQ weights, SI units; empty if it has none).
     raw : mapping
         The METADATA dict as generated.
     """
@@ -263,6 +266,7 @@ class ModelMetadata:
     subsystems: Mapping[str, SubsystemInfo]
     uncoupled: tuple[str, ...]
     notes: tuple[str, ...]
+    bryson: Mapping[str, float]
     raw: Mapping[str, Any]
 
     def joint(self, name: str) -> JointInfo:
@@ -400,6 +404,11 @@ def read_metadata(table: Any, where: str) -> ModelMetadata:
         ) != len(s.joints):
             raise MetadataError(f"{where}: METADATA subsystem {s.name!r} is inconsistent")
     gravity = _get(table, "gravity", (int, float, str), where)
+    bryson = _get(table, "bryson", Mapping, where) if "bryson" in table else {}
+    try:
+        bryson = {str(k): float(v) for k, v in bryson.items()}
+    except (TypeError, ValueError) as exc:
+        raise MetadataError(f"{where}: malformed METADATA bryson ({exc})") from None
     return ModelMetadata(
         name=_get(table, "name", str, where),
         title=_get(table, "title", str, where),
@@ -413,5 +422,6 @@ def read_metadata(table: Any, where: str) -> ModelMetadata:
         subsystems=subs,
         uncoupled=_strings(table.get("uncoupled", ()), "uncoupled", where),
         notes=_strings(table.get("notes", ()), "notes", where),
+        bryson=bryson,
         raw=table,
     )

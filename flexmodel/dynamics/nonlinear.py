@@ -44,9 +44,9 @@ import scipy.linalg
 
 from flexmodel.analysis.lines import Line, distance_to_lines
 from flexmodel.control.loop import closed_loop
-from flexmodel.control.lq import Weights, default_weights
 from flexmodel.control.plant import design_plant
 from flexmodel.control.sampled import check_sampled_law
+from flexmodel.control.weights import Weights, default_weights
 from flexmodel.core.errors import ConfigurationError, NumericalError
 from flexmodel.core.model import Model, Plane, Subsystem
 from flexmodel.core.params import Parameters
@@ -297,7 +297,7 @@ def scheduled_gains(
     gb = np.arange(box[1][0] - h, box[1][1] + 2 * h, h)
     if len(ga) * len(gb) > 40_000:
         raise ConfigurationError("the gain-scheduling grid is too large: use a coarser step_deg")
-    w = default_weights(sub) if weights is None else weights
+    w = default_weights(sub, params) if weights is None else weights
     Ks = np.full((len(ga), len(gb)), np.nan, dtype=object)
     bad: list[tuple[float, float]] = []
     for i, a in enumerate(ga):

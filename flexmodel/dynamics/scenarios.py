@@ -24,6 +24,7 @@ import numpy as np
 from flexmodel.analysis import Line, singular_lines
 from flexmodel.control import closed_loop
 from flexmodel.control.loop import LAWS
+from flexmodel.control.weights import Weights
 from flexmodel.core.errors import ConfigurationError
 from flexmodel.core.model import Model, Subsystem
 from flexmodel.core.params import Parameters
@@ -123,6 +124,7 @@ def simulate_scenario(
     vtol: float = DEFAULT_VTOL,
     params: Parameters | None = None,
     initial: Mapping[str, float] | None = None,
+    weights: Weights | None = None,
     **options: Any,
 ) -> ScenarioRun:
     """Set up and run one scenario of the full nonlinear model.
@@ -164,6 +166,9 @@ def simulate_scenario(
         Model parameters (default: nominal).
     initial : mapping, optional
         Coordinates [rad, m] set by name at the start, over ``start``.
+    weights : Weights, optional
+        The LQ weights of the laws (default: :func:`~flexmodel.control.default_weights`,
+        Bryson's rule).
     **options
         Further keyword arguments of :func:`flexmodel.dynamics.simulate_nonlinear`
         (``control_period``, ``gravity_compensation``, ``gravity_deflection``,
@@ -179,12 +184,21 @@ def simulate_scenario(
     ConfigurationError
         If ``law`` is unknown, a law is asked of a model without
         :func:`law_subsystem`, a schedule of a plane without two angles, or a
-        value is out of range (``move_time <= 0``, ``duration``, ``dt``, ...).
+        value is out of range (``move_time <= 0``, ``duration``, ``dt``, a
+        move longer than the run, ...).
     """
     if law not in SCENARIO_LAWS:
         raise ConfigurationError(f"law must be one of {', '.join(SCENARIO_LAWS)}, got {law!r}")
     step = check_scalar(step, "step of the first joint", "rad")
     end = start if end is None else end
+    duration = check_scalar(duration, "duration", "s", low=0.0, low_open=True)
+    move_time = check_scalar(move_time, "move time", "s", low=0.0, low_open=True)
+    moves = bool(np.any(np.asarray(end, dtype=float) != np.asarray(start, dtype=float)))
+    if (moves or (law == "servo" and step != 0)) and move_time > duration:
+        raise ConfigurationError(
+            f"the move time {move_time:g} s is longer than the duration {duration:g} s: the "
+            "move would not end within the simulation"
+        )
     first = model.joints[0]
     init = dict(zip(model.joints, start))
     init.update(initial or {})
@@ -218,12 +232,14 @@ def simulate_scenario(
                 (min(start[ia], end[ia]), max(start[ia], end[ia])),
                 (min(start[ib], end[ib]), max(start[ib], end[ib])),
             )
-            gains = scheduled_gains(sub, box, params, law, lines=lines, plane=plane)
+            gains = scheduled_gains(
+                sub, box, params, law, lines=lines, plane=plane, weights=weights
+            )
         else:
-            gains = fixed_gains(sub, start, params, law)
+            gains = fixed_gains(sub, start, params, law, weights)
         reference = {first: float(start[0] + step)}
         if shaper is not None:
-            loop = closed_loop(sub, start, params, law)
+            loop = closed_loop(sub, start, params, law, weights)
             sh = closed_loop_shaper(loop, shaper, vtol)
             if sh is not None:
                 steps = [

@@ -23,6 +23,7 @@ import numpy as np
 
 from flexmodel import shaping
 from flexmodel.control.loop import ClosedLoop, StepResponse, closed_loop, step_response
+from flexmodel.control.weights import Weights
 from flexmodel.core.errors import ConfigurationError
 from flexmodel.core.model import Config, Plane, Subsystem
 from flexmodel.core.params import Parameters
@@ -198,6 +199,7 @@ def shaped_step(
     dt: float = 1e-3,
     frequency_error: float = 0.0,
     shaper: shaping.Shaper | None = None,
+    weights: Weights | None = None,
 ) -> ShapedStep:
     """The step of Section 5 at ``config``, unshaped and shaped for the closed loop's modes.
 
@@ -228,6 +230,8 @@ def shaped_step(
         Relative error of the design frequency [-].
     shaper : Shaper, optional
         A shaper to use instead.
+    weights : Weights, optional
+        The LQ weights (default: :func:`~flexmodel.control.default_weights`, Bryson's rule).
 
     Returns
     -------
@@ -243,7 +247,9 @@ def shaped_step(
     """
     if shaper is None:
         kind = shaping.check_shaper_type(kind)  # before the step is simulated
-    resp = step_response(sub, config, params, law=law, step_deg=step_deg, duration=duration, dt=dt)
+    resp = step_response(
+        sub, config, params, law=law, step_deg=step_deg, duration=duration, dt=dt, weights=weights
+    )
     sh = (
         shaper
         if shaper is not None

@@ -28,8 +28,8 @@ from flexmodel.analysis import maps
 from flexmodel.analysis.singular import clear_cache, singular_lines
 from flexmodel.control import pole_maps
 from flexmodel.control.assignment import closed_loop_modes
-from flexmodel.control.lq import default_weights
 from flexmodel.control.plant import design_plant
+from flexmodel.control.weights import default_weights
 from flexmodel.core.loading import load_model
 from flexmodel.core.model import Model
 from flexmodel.core.params import Parameters

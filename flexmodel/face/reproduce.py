@@ -27,7 +27,7 @@ from flexmodel.analysis.lines import distance_to_lines, lines_json
 from flexmodel.analysis.singular import min_ratio, singular_lines
 from flexmodel.analysis.workspace import branches, subspace_map
 from flexmodel.control import loop as closedloop
-from flexmodel.control.lq import default_weights
+from flexmodel.control.weights import default_weights
 from flexmodel.core.errors import ConfigurationError
 from flexmodel.core.loading import load_model
 from flexmodel.core.model import Model

@@ -90,7 +90,10 @@ from scipy.optimize import brentq
 __all__ = ["ChainReference", "singular_points_scan"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
-_TOP_KEYS = {"name", "title", "gravity", "parameters", "chain", "coordinates", "subsystems"}
+# ("bryson" holds the scales of the LQ weights: read by no part of the mechanics)
+_TOP_KEYS = {
+    "name", "title", "gravity", "parameters", "chain", "coordinates", "subsystems", "bryson",
+}  # fmt: skip
 _JOINT_KEYS = {"joint", "axis", "inertia", "servo_gain"}
 _LINK_KEYS = {
     "link",

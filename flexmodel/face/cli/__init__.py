@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from collections.abc import Sequence
 from types import ModuleType
 
@@ -135,8 +136,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     parser = build_parser(model)
     args = parser.parse_args(common.join_values(raw, model.joints if model else ()))
+    seen: set[str] = set()
+
+    def show(message: Warning | str, *_: object, **__: object) -> None:
+        """A warning as one line in the CLI's words, each text once per run."""
+        if str(message) not in seen:
+            seen.add(str(message))
+            print(f"flexmodel {args.command}: warning: {message}", file=sys.stderr)
+
     try:
-        return int(args.func(args, model))
+        with warnings.catch_warnings():
+            warnings.showwarning = show
+            return int(args.func(args, model))
     except FlexmodelError as exc:
         print(f"flexmodel {args.command}: error: {exc}", file=sys.stderr)
         return 2

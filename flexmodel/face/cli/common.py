@@ -30,6 +30,7 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn, overload
 
+from flexmodel.control.weights import BRYSON_UNITS, Weights, default_weights
 from flexmodel.core.errors import ConfigurationError
 from flexmodel.core.loading import shipped_models
 from flexmodel.core.model import Model, Subsystem
@@ -115,6 +116,24 @@ def add_common(
         help=f"override a parameter (SI units); names: {', '.join(model.Params.NAMES)}",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def add_bryson(p: argparse.ArgumentParser) -> None:
+    """``--bryson KEY=VALUE`` (repeatable): a scale of the LQ weights' Bryson rule."""
+    p.add_argument(
+        "--bryson",
+        action="append",
+        metavar="KEY=VALUE",
+        help="replace a maximum of Bryson's rule of the LQ weights (default: the "
+        "description's [bryson] table, else from the model's link lengths and lowest "
+        "frequency); keys: " + ", ".join(f"{k} [{u}]" for k, u in BRYSON_UNITS.items()),
+    )
+
+
+def weights(args: argparse.Namespace, sub: Subsystem, params: Parameters) -> Weights | None:
+    """The LQ weights of ``--bryson`` (None without it: the library's default)."""
+    given = assignments(getattr(args, "bryson", None), "--bryson")
+    return default_weights(sub, params, given) if given else None
 
 
 def default_subsystem(model: Model) -> str:

@@ -15,7 +15,7 @@ import numpy as np
 
 from flexmodel import dynamics, shaping
 from flexmodel.analysis import frequency_sensitivities, line_sensitivity
-from flexmodel.control import closed_loop_sensitivities
+from flexmodel.control import closed_loop_sensitivities, warn_large_deflection
 from flexmodel.control import loop as closedloop
 from flexmodel.core.errors import ConfigurationError, FlexmodelError
 from flexmodel.core.model import Model, Subsystem
@@ -49,6 +49,7 @@ def _add_poles(subparsers: C.Subparsers, model: Model) -> None:
     C.add_subsystem(p, model)
     C.add_joints(p, model)
     p.add_argument("--law", choices=closedloop.LAWS, default=_POLES_LAW)
+    C.add_bryson(p)
     C.add_common(p, model)
     p.set_defaults(func=_cmd_poles)
 
@@ -96,7 +97,7 @@ def _cmd_poles(args: argparse.Namespace, model: Model) -> int:
     params = C.params(args, model)
     sub = model.subsystem(args.subsystem)
     config = C.config(args, model, sub)
-    loop = closedloop.closed_loop(sub, config, params, args.law)
+    loop = closedloop.closed_loop(sub, config, params, args.law, C.weights(args, sub, params))
 
     def text() -> Iterator[str]:
         yield f"{loop.law} law, {sub.name} subsystem {C.where(model, config)}"
@@ -150,9 +151,10 @@ def _add_step(subparsers: C.Subparsers, model: Model) -> None:
     p.add_argument(
         "--vtol",
         type=float,
-        default=shaping.DEFAULT_VTOL,
-        help="tolerable vibration of the shaper [-]",
+        default=None,
+        help=f"tolerable vibration of --shaper [-] (default {shaping.DEFAULT_VTOL:g})",
     )
+    C.add_bryson(p)
     C.add_common(p, model)
     p.set_defaults(func=_cmd_step)
 
@@ -186,16 +188,23 @@ def _cmd_step(args: argparse.Namespace, model: Model) -> int:
     params = C.params(args, model)
     sub = model.subsystem(args.subsystem)
     config = _step_config(args, model, sub)
+    if args.vtol is not None and args.shaper is None:
+        raise ConfigurationError("--vtol is the tolerable vibration of --shaper: give --shaper")
+    vtol = shaping.DEFAULT_VTOL if args.vtol is None else args.vtol
     plot = C.plot_file(args.plot)
-    r = closedloop.step_response(sub, config, params, law=args.law, duration=args.duration)
+    w = C.weights(args, sub, params)
+    r = closedloop.step_response(
+        sub, config, params, law=args.law, duration=args.duration, weights=w
+    )
+    deflection = warn_large_deflection(sub, r.deflections, params, "the step response")
     ident = closedloop.identify_damping(r, params)
     shaped_out = None
     if args.shaper is not None:
         st = dynamics.shaped_step(
-            sub, config, params, args.law, args.shaper, args.vtol, duration=args.duration
+            sub, config, params, args.law, args.shaper, vtol, duration=args.duration, weights=w
         )
         shaped_out = {
-            "shaper": None if st.shaper is None else shaping.shaper_report(st.shaper, args.vtol),
+            "shaper": None if st.shaper is None else shaping.shaper_report(st.shaper, vtol),
             "residual": {
                 f"mode {i + 1}": {"unshaped": float(u), "shaped": float(v)}
                 for i, (u, v) in enumerate(zip(st.residual_unshaped, st.residual_shaped))
@@ -212,8 +221,10 @@ def _cmd_step(args: argparse.Namespace, model: Model) -> int:
             {"mode": m.mode, "real": m.real, "imag": m.imag, "zeta": m.zeta} for m in r.modes
         ],
         "identified": ident,
+        "deflection": deflection,
         "t_s": r.t[::every],
-        f"{joint}_deg": np.degrees(r.stepped[::every]),
+        # (not f"{joint}_deg": that is the configuration's angle of the joint, above)
+        f"{joint}_response_deg": np.degrees(r.stepped[::every]),
         "deflections_mm": {
             c: r.deflections[::every, i] * 1e3 for i, c in enumerate(r.coordinates[sub.n_joints :])
         },
@@ -233,6 +244,12 @@ def _cmd_step(args: argparse.Namespace, model: Model) -> int:
                 f"{d['zeta']:.4f} ({d['peaks']} peaks)"
                 if math.isfinite(d["zeta"])
                 else "none (fewer than 3 peaks: well damped)"
+            )
+        if deflection:
+            c, d = max(deflection.items(), key=lambda kv: kv[1]["fraction"])
+            yield (
+                f"largest deflection: {d['link']} {d['max_m'] * 1e3:.4g} mm at {c} (relative to "
+                f"its root), {100 * d['fraction']:.3g} % of its length"
             )
         if shaped_out is not None:
             residuals: dict[str, dict[str, float]] = shaped_out["residual"]  # type: ignore[assignment]
@@ -260,6 +277,7 @@ def _add_sensitivity(subparsers: C.Subparsers, model: Model) -> None:
     C.add_subsystem(p, model)
     C.add_joints(p, model)
     p.add_argument("--mode", type=int, default=None, help="the mode whose line (default: nearest)")
+    C.add_bryson(p)
     C.add_common(p, model)
     p.set_defaults(func=_cmd_sensitivity)
 
@@ -303,7 +321,7 @@ def _cmd_sensitivity(args: argparse.Namespace, model: Model) -> int:
     fs = frequency_sensitivities(sub, config, params)
     out["frequencies"] = {"clamped": fs["clamped"], "free": fs["free"]}
     try:
-        cl = closed_loop_sensitivities(sub, config, params)
+        cl = closed_loop_sensitivities(sub, config, params, C.weights(args, sub, params))
         out["closed_loop"] = {"real": cl["real"], "dreal": cl["dreal"]}
     except (ConfigurationError, FlexmodelError) as exc:
         out["closed_loop"] = {"note": str(exc)}

@@ -11,6 +11,7 @@ import numpy as np
 
 from flexmodel import dynamics, shaping
 from flexmodel.control import loop as closedloop
+from flexmodel.control import warn_large_deflection
 from flexmodel.core.errors import ConfigurationError
 from flexmodel.core.model import Model
 from flexmodel.core.validation import check_angle, check_scalar
@@ -73,6 +74,7 @@ def _add_simulate(subparsers: C.Subparsers, model: Model) -> None:
     p.add_argument("--plot", metavar="FILE", help="write a plot")
     p.add_argument("--quiet", action="store_true", help="no progress display")
     C.add_plane(p)
+    C.add_bryson(p)
     C.add_common(p, model)
     p.set_defaults(func=_cmd_simulate)
 
@@ -140,15 +142,25 @@ def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
             )
         if args.schedule and (plane is None or len(plane.vary) != 2):
             raise ConfigurationError("--schedule needs a plane of two angles")
+    law_sub = dynamics.law_subsystem(model) if args.law in closedloop.LAWS else None
+    weights = None if law_sub is None else C.weights(args, law_sub, params)
+    if args.bryson and weights is None:
+        raise ConfigurationError("--bryson sets the LQ weights of --law lqr or structured")
     run = dynamics.simulate_scenario(
         model, args.duration, args.dt, start, end, law=args.law, step=step,
         move_time=move_time, schedule=args.schedule, plane=plane, shaper=args.shaper,
-        vtol=args.vtol, params=params, initial=initial, control_period=args.control_period,
+        vtol=args.vtol, params=params, initial=initial, weights=weights,
+        control_period=args.control_period,
         gravity_compensation=not args.no_gravity_compensation,
         gravity_deflection=args.gravity_deflection, rtol=args.rtol, atol=args.atol,
         progress=None if not args.quiet else False,
     )  # fmt: skip
     res = run.result
+    deflection: dict[str, Any] = {}
+    for name in model.subsystem_names:
+        s = model.subsystem(name)
+        cols = [model.coordinates.index(c) for c in s.coordinates[s.n_joints :]]
+        deflection.update(warn_large_deflection(s, res.q[:, cols], params, "the simulation"))
     residual_sub = run.subsystem or C.default_subsystem(model)
     residual = dynamics.residual_modal_amplitudes(res, residual_sub, params)
     out: dict[str, Any] = {
@@ -158,6 +170,7 @@ def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
         "qdot": {c: res.qd[:, i] for i, c in enumerate(model.coordinates)},
         "energy": res.total_energy,
         "residual": residual,
+        "deflection": deflection,
         "run_time_s": res.seconds,
     }
     gains = run.gains
