@@ -36,7 +36,7 @@ import sympy as sp
 from .chain import Chain, Segment
 from .description import DescriptionError
 
-__all__ = ["relative_compliance", "root_moment_rows"]
+__all__ = ["relative_compliance", "root_moment_rows", "root_moment_table"]
 
 Simplify = Callable[[sp.Expr], sp.Expr]
 
@@ -123,6 +123,31 @@ def root_moment_rows(ch: Chain, simplify: Simplify) -> tuple[list[str], sp.Matri
         A = A.extract([0, 1, 2], keep)
         names += [f"{seg.link} x-bending", f"{seg.link} y-bending"]
         rows += [seg.ey.T * A, -seg.ex.T * A]
+    if not rows:
+        return [], sp.zeros(0, 2 * n)
+    return names, sp.Matrix.vstack(*rows).applyfunc(simplify)
+
+
+def root_moment_table(ch: Chain, simplify: Simplify) -> tuple[list[str], sp.Matrix]:
+    """Root moments of every link (flexible or rigid) per unit coordinate force, 3 rows each.
+
+    For each link, in chain order, the rows ``"<link> x-bending"`` (``ey . M``),
+    ``"<link> y-bending"`` (``-ex . M``) and ``"<link> torsion"`` (``t . M``) of the moment
+    ``M`` of every load beyond the link's root, taken at the root (the sensors' map:
+    a positive torsion twists the link's far end positively about ``+t``); columns the
+    generic coordinates.
+    """
+    n = len(ch.nodes)
+    keep = [3 * i + a for i in range(n) for a in (0, 1)]
+    names: list[str] = []
+    rows: list[sp.Matrix] = []
+    for seg in ch.segments:
+        if seg.index != 1:
+            continue
+        A, _ = _moment_matrices(ch, seg)
+        A = A.extract([0, 1, 2], keep)
+        names += [f"{seg.link} x-bending", f"{seg.link} y-bending", f"{seg.link} torsion"]
+        rows += [seg.ey.T * A, -seg.ex.T * A, seg.t.T * A]
     if not rows:
         return [], sp.zeros(0, 2 * n)
     return names, sp.Matrix.vstack(*rows).applyfunc(simplify)

@@ -287,6 +287,21 @@ def specs(model: ChainModel, say: Callable[[str], None]) -> tuple[list[emit.Func
             (inp_th, inp_p),
             (("r", model.rigid_points),),
         ),
+        emit.FunctionSpec(
+            "node_positions",
+            "Base-frame positions of the nodes (columns, chain order: each link's nodes root "
+            "to tip), with the elastic deflection [m].",
+            (inp_q, inp_p),
+            (("r", model.node_positions),),
+        ),
+        emit.FunctionSpec(
+            "root_moments",
+            "Moments at every link's root per unit elastic coordinate force [N m/N]: three rows "
+            "per link in chain order (x-bending = ey . M, y-bending = -ex . M, torsion = t . M "
+            "of the loads beyond the root); the moments of a deflection e are W K e.",
+            (inp_th, inp_p),
+            (("W", model.W_table),),
+        ),
     ]
     for b in blocks:
         mats = model.block_matrices(b)

@@ -74,6 +74,7 @@ class ChainModel:
         generic = list(ch.generic)
         Cg = beams.relative_compliance(ch, self.simplify) if generic else sp.zeros(0, 0)
         moment_names, Wg = beams.root_moment_rows(ch, self.simplify)
+        self.moment_table_names, Wt = beams.root_moment_table(ch, self.simplify)
         # coordinates whose compliance vanishes identically are not coordinates
         zero = [i for i in range(len(generic)) if Cg[i, i] == 0]
         if zero:
@@ -84,6 +85,7 @@ class ChainModel:
         generic = [generic[i] for i in keep]
         Cg = Cg.extract(keep, keep)
         Wg = Wg.extract(list(range(Wg.rows)), keep)
+        Wt = Wt.extract(list(range(Wt.rows)), keep)
         # [coordinates]: e_user = P e_generic, generic g_r = (new - sum c_i g_i) / c_r
         names = [str(s) for s in generic]
         P = sp.eye(len(generic))
@@ -123,6 +125,8 @@ class ChainModel:
         self.compliance = (P * Cg * P.T).applyfunc(self.simplify)
         self.moment_names = moment_names
         self.W = (Wg * P.T).applyfunc(self.simplify) if Wg.rows else Wg
+        #: every link's root moments (x-, y-bending, torsion) per unit coordinate force
+        self.W_table = (Wt * P.T).applyfunc(self.simplify) if Wt.rows else Wt
         self.generic_names = names
 
     def positions(self) -> list[tuple[sp.Expr, sp.Matrix, str]]:
@@ -307,6 +311,17 @@ class ChainModel:
             "e0": e0,
             "W": W,
         }
+
+    @cached_property
+    def node_positions(self) -> sp.Matrix:
+        """Base-frame positions of the nodes (3 x n_nodes, chain order), with the deflection."""
+        R1 = self.chain.frame1_to_base
+        cols = []
+        for nd in self.chain.nodes:
+            mp = next(m for m in self.chain.masses if m.what == f"{nd.link} node {nd.k}")
+            pos = mp.position.subs(self._zero_subs).subs(self._coord_subs)
+            cols.append(R1 * sp.expand(pos))
+        return sp.Matrix.hstack(*cols).applyfunc(self.simplify)
 
     @cached_property
     def rigid_points(self) -> sp.Matrix:

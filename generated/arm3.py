@@ -2258,6 +2258,122 @@ def points() -> ca.Function:
     return ca.Function("points", [theta, p], [out_r], ["theta", "p"], ["r"])
 
 
+def node_positions() -> ca.Function:
+    """Base-frame positions of the nodes (columns, chain order: each link's nodes root to tip), with the elastic deflection [m].
+
+    Inputs:
+        q (10): coordinates theta1, theta2, theta3, theta4, v2, w2, v3, w3, v4, w4 [rad, m]
+        p (24): parameters, METADATA['parameters'] order (SI units)
+    Outputs:
+        r (3x3)
+    """
+    q = ca.SX.sym("q", 10)
+    p = ca.SX.sym("p", 24)
+    theta1 = q[0]
+    theta2 = q[1]
+    theta3 = q[2]
+    theta4 = q[3]
+    v2 = q[4]
+    w2 = q[5]
+    v3 = q[6]
+    w3 = q[7]
+    v4 = q[8]
+    w4 = q[9]
+    c_theta1 = ca.cos(theta1)
+    s_theta1 = ca.sin(theta1)
+    c_theta2 = ca.cos(theta2)
+    s_theta2 = ca.sin(theta2)
+    c_theta3 = ca.cos(theta3)
+    s_theta3 = ca.sin(theta3)
+    c_theta4 = ca.cos(theta4)
+    s_theta4 = ca.sin(theta4)
+    l2 = p[0]
+    l3 = p[1]
+    l4 = p[17]
+    x0 = c_theta2*v2
+    x1 = l2*s_theta2
+    x2 = c_theta1*x0 + c_theta1*x1
+    x3 = c_theta2*c_theta3
+    x4 = c_theta1*v3
+    x5 = c_theta2*s_theta3
+    x6 = c_theta1*l3
+    x7 = c_theta3*s_theta2
+    x8 = s_theta2*s_theta3
+    x9 = x2 + x3*x4 - x4*x8 + x5*x6 + x6*x7
+    x10 = c_theta4*v4
+    x11 = c_theta1*x3
+    x12 = l4*s_theta4
+    x13 = c_theta4*l4
+    x14 = c_theta1*x13
+    x15 = s_theta4*v4
+    x16 = c_theta1*x15
+    x17 = c_theta1*x8
+    x18 = s_theta1*x0 + s_theta1*x1
+    x19 = s_theta1*v3
+    x20 = l3*s_theta1
+    x21 = x18 + x19*x3 - x19*x8 + x20*x5 + x20*x7
+    x22 = s_theta1*x3
+    x23 = s_theta1*x13
+    x24 = s_theta1*x15
+    x25 = s_theta1*x8
+    x26 = s_theta2*v2
+    x27 = -c_theta2*c_theta3*l3 - c_theta2*l2 + l3*x8 + v3*x5 + v3*x7 + x26
+    out_r = ca.SX(3, 3)
+    out_r[0, 0] = -s_theta1*w2 + x2
+    out_r[0, 1] = -s_theta1*w3 + x9
+    out_r[0, 2] = -s_theta1*w4 + x10*x11 - x10*x17 + x11*x12 - x12*x17 + x14*x5 + x14*x7 - x16*x5 - x16*x7 + x9
+    out_r[1, 0] = c_theta1*w2 + x18
+    out_r[1, 1] = c_theta1*w3 + x21
+    out_r[1, 2] = c_theta1*w4 + x10*x22 - x10*x25 + x12*x22 - x12*x25 + x21 + x23*x5 + x23*x7 - x24*x5 - x24*x7
+    out_r[2, 0] = c_theta2*l2 - x26
+    out_r[2, 1] = -x27
+    out_r[2, 2] = c_theta2*c_theta3*c_theta4*l4 + s_theta2*s_theta3*s_theta4*v4 - x10*x5 - x10*x7 - x12*x5 - x12*x7 - x13*x8 - x15*x3 - x27
+    return ca.Function("node_positions", [q, p], [out_r], ["q", "p"], ["r"])
+
+
+def root_moments() -> ca.Function:
+    """Moments at every link's root per unit elastic coordinate force [N m/N]: three rows per link in chain order (x-bending = ey . M, y-bending = -ex . M, torsion = t . M of the loads beyond the root); the moments of a deflection e are W K e.
+
+    Inputs:
+        theta (4): joint angles theta1, theta2, theta3, theta4 [rad]
+        p (24): parameters, METADATA['parameters'] order (SI units)
+    Outputs:
+        W (9x6)
+    """
+    theta = ca.SX.sym("theta", 4)
+    p = ca.SX.sym("p", 24)
+    theta3 = theta[2]
+    theta4 = theta[3]
+    c_theta3 = ca.cos(theta3)
+    s_theta3 = ca.sin(theta3)
+    c_theta4 = ca.cos(theta4)
+    s_theta4 = ca.sin(theta4)
+    l2 = p[0]
+    l3 = p[1]
+    l4 = p[17]
+    x0 = c_theta3*l3 + l2
+    x1 = c_theta4*l4
+    x2 = l4*s_theta4
+    x3 = l3*s_theta3
+    out_W = ca.SX(9, 6)
+    out_W[0, 0] = l2
+    out_W[0, 2] = l3
+    out_W[0, 4] = l4
+    out_W[1, 1] = l2
+    out_W[1, 3] = x0
+    out_W[1, 5] = c_theta3*x1 - s_theta3*x2 + x0
+    out_W[2, 3] = x3
+    out_W[2, 5] = c_theta3*x2 + s_theta3*x1 + x3
+    out_W[3, 2] = l3
+    out_W[3, 4] = l4
+    out_W[4, 3] = l3
+    out_W[4, 5] = l3 + x1
+    out_W[5, 5] = x2
+    out_W[6, 4] = l4
+    out_W[7, 5] = l4
+    return ca.Function("root_moments", [theta, p], [out_W], ["theta", "p"], ["W"])
+
+
 def M_horizontal() -> ca.Function:
     """Inertia matrix of the horizontal subsystem; q = [theta1, w2, w3, w4].
 

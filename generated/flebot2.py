@@ -1061,6 +1061,82 @@ def points() -> ca.Function:
     return ca.Function("points", [theta, p], [out_r], ["theta", "p"], ["r"])
 
 
+def node_positions() -> ca.Function:
+    """Base-frame positions of the nodes (columns, chain order: each link's nodes root to tip), with the elastic deflection [m].
+
+    Inputs:
+        q (7): coordinates theta1, theta2, theta3, v2, w2, v3, w3 [rad, m]
+        p (18): parameters, METADATA['parameters'] order (SI units)
+    Outputs:
+        r (3x2)
+    """
+    q = ca.SX.sym("q", 7)
+    p = ca.SX.sym("p", 18)
+    theta1 = q[0]
+    theta2 = q[1]
+    theta3 = q[2]
+    v2 = q[3]
+    w2 = q[4]
+    v3 = q[5]
+    w3 = q[6]
+    c_theta1 = ca.cos(theta1)
+    s_theta1 = ca.sin(theta1)
+    c_theta2 = ca.cos(theta2)
+    s_theta2 = ca.sin(theta2)
+    c_theta3 = ca.cos(theta3)
+    s_theta3 = ca.sin(theta3)
+    l2 = p[0]
+    l3 = p[1]
+    x0 = c_theta2*v2
+    x1 = l2*s_theta2
+    x2 = c_theta1*x0 + c_theta1*x1
+    x3 = c_theta2*c_theta3
+    x4 = c_theta1*v3
+    x5 = c_theta2*s_theta3
+    x6 = c_theta1*l3
+    x7 = c_theta3*s_theta2
+    x8 = s_theta2*s_theta3
+    x9 = s_theta1*x0 + s_theta1*x1
+    x10 = s_theta1*v3
+    x11 = l3*s_theta1
+    x12 = s_theta2*v2
+    out_r = ca.SX(3, 2)
+    out_r[0, 0] = -s_theta1*w2 + x2
+    out_r[0, 1] = -s_theta1*w3 + x2 + x3*x4 - x4*x8 + x5*x6 + x6*x7
+    out_r[1, 0] = c_theta1*w2 + x9
+    out_r[1, 1] = c_theta1*w3 + x10*x3 - x10*x8 + x11*x5 + x11*x7 + x9
+    out_r[2, 0] = c_theta2*l2 - x12
+    out_r[2, 1] = c_theta2*c_theta3*l3 + c_theta2*l2 - l3*x8 - v3*x5 - v3*x7 - x12
+    return ca.Function("node_positions", [q, p], [out_r], ["q", "p"], ["r"])
+
+
+def root_moments() -> ca.Function:
+    """Moments at every link's root per unit elastic coordinate force [N m/N]: three rows per link in chain order (x-bending = ey . M, y-bending = -ex . M, torsion = t . M of the loads beyond the root); the moments of a deflection e are W K e.
+
+    Inputs:
+        theta (3): joint angles theta1, theta2, theta3 [rad]
+        p (18): parameters, METADATA['parameters'] order (SI units)
+    Outputs:
+        W (6x4)
+    """
+    theta = ca.SX.sym("theta", 3)
+    p = ca.SX.sym("p", 18)
+    theta3 = theta[2]
+    c_theta3 = ca.cos(theta3)
+    s_theta3 = ca.sin(theta3)
+    l2 = p[0]
+    l3 = p[1]
+    out_W = ca.SX(6, 4)
+    out_W[0, 0] = l2
+    out_W[0, 2] = l3
+    out_W[1, 1] = l2
+    out_W[1, 3] = c_theta3*l3 + l2
+    out_W[2, 3] = l3*s_theta3
+    out_W[3, 2] = l3
+    out_W[4, 3] = l3
+    return ca.Function("root_moments", [theta, p], [out_W], ["theta", "p"], ["W"])
+
+
 def M_horizontal() -> ca.Function:
     """Inertia matrix of the horizontal subsystem; q = [theta1, w2, w3].
 

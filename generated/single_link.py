@@ -2792,6 +2792,138 @@ def points() -> ca.Function:
     return ca.Function("points", [theta, p], [out_r], ["theta", "p"], ["r"])
 
 
+def node_positions() -> ca.Function:
+    """Base-frame positions of the nodes (columns, chain order: each link's nodes root to tip), with the elastic deflection [m].
+
+    Inputs:
+        q (25): coordinates theta1, beam_x1, beam_y1, beam_x2, beam_y2, beam_x3, beam_y3, beam_x4, beam_y4, beam_x5, beam_y5, beam_x6, beam_y6, beam_x7, beam_y7, beam_x8, beam_y8, beam_x9, beam_y9, beam_x10, beam_y10, beam_x11, beam_y11, beam_x12, beam_y12 [rad, m]
+        p (6): parameters, METADATA['parameters'] order (SI units)
+    Outputs:
+        r (3x12)
+    """
+    q = ca.SX.sym("q", 25)
+    p = ca.SX.sym("p", 6)
+    theta1 = q[0]
+    beam_x1 = q[1]
+    beam_y1 = q[2]
+    beam_x2 = q[3]
+    beam_y2 = q[4]
+    beam_x3 = q[5]
+    beam_y3 = q[6]
+    beam_x4 = q[7]
+    beam_y4 = q[8]
+    beam_x5 = q[9]
+    beam_y5 = q[10]
+    beam_x6 = q[11]
+    beam_y6 = q[12]
+    beam_x7 = q[13]
+    beam_y7 = q[14]
+    beam_x8 = q[15]
+    beam_y8 = q[16]
+    beam_x9 = q[17]
+    beam_y9 = q[18]
+    beam_x10 = q[19]
+    beam_y10 = q[20]
+    beam_x11 = q[21]
+    beam_y11 = q[22]
+    beam_x12 = q[23]
+    beam_y12 = q[24]
+    c_theta1 = ca.cos(theta1)
+    s_theta1 = ca.sin(theta1)
+    L = p[0]
+    x0 = L*c_theta1
+    x1 = L*s_theta1
+    out_r = ca.SX(3, 12)
+    out_r[0, 0] = -beam_y1*s_theta1 + x0/12
+    out_r[0, 1] = -beam_y2*s_theta1 + x0/6
+    out_r[0, 2] = -beam_y3*s_theta1 + x0/4
+    out_r[0, 3] = -beam_y4*s_theta1 + x0/3
+    out_r[0, 4] = -beam_y5*s_theta1 + 5*x0/12
+    out_r[0, 5] = -beam_y6*s_theta1 + x0/2
+    out_r[0, 6] = -beam_y7*s_theta1 + 7*x0/12
+    out_r[0, 7] = -beam_y8*s_theta1 + 2*x0/3
+    out_r[0, 8] = -beam_y9*s_theta1 + 3*x0/4
+    out_r[0, 9] = -beam_y10*s_theta1 + 5*x0/6
+    out_r[0, 10] = -beam_y11*s_theta1 + 11*x0/12
+    out_r[0, 11] = -beam_y12*s_theta1 + x0
+    out_r[1, 0] = beam_y1*c_theta1 + x1/12
+    out_r[1, 1] = beam_y2*c_theta1 + x1/6
+    out_r[1, 2] = beam_y3*c_theta1 + x1/4
+    out_r[1, 3] = beam_y4*c_theta1 + x1/3
+    out_r[1, 4] = beam_y5*c_theta1 + 5*x1/12
+    out_r[1, 5] = beam_y6*c_theta1 + x1/2
+    out_r[1, 6] = beam_y7*c_theta1 + 7*x1/12
+    out_r[1, 7] = beam_y8*c_theta1 + 2*x1/3
+    out_r[1, 8] = beam_y9*c_theta1 + 3*x1/4
+    out_r[1, 9] = beam_y10*c_theta1 + 5*x1/6
+    out_r[1, 10] = beam_y11*c_theta1 + 11*x1/12
+    out_r[1, 11] = beam_y12*c_theta1 + x1
+    out_r[2, 0] = -beam_x1
+    out_r[2, 1] = -beam_x2
+    out_r[2, 2] = -beam_x3
+    out_r[2, 3] = -beam_x4
+    out_r[2, 4] = -beam_x5
+    out_r[2, 5] = -beam_x6
+    out_r[2, 6] = -beam_x7
+    out_r[2, 7] = -beam_x8
+    out_r[2, 8] = -beam_x9
+    out_r[2, 9] = -beam_x10
+    out_r[2, 10] = -beam_x11
+    out_r[2, 11] = -beam_x12
+    return ca.Function("node_positions", [q, p], [out_r], ["q", "p"], ["r"])
+
+
+def root_moments() -> ca.Function:
+    """Moments at every link's root per unit elastic coordinate force [N m/N]: three rows per link in chain order (x-bending = ey . M, y-bending = -ex . M, torsion = t . M of the loads beyond the root); the moments of a deflection e are W K e.
+
+    Inputs:
+        theta (1): joint angles theta1 [rad]
+        p (6): parameters, METADATA['parameters'] order (SI units)
+    Outputs:
+        W (3x24)
+    """
+    theta = ca.SX.sym("theta", 1)
+    p = ca.SX.sym("p", 6)
+    L = p[0]
+    x0 = L/12
+    x1 = L/6
+    x2 = L/4
+    x3 = L/3
+    x4 = 5*L/12
+    x5 = L/2
+    x6 = 7*L/12
+    x7 = 2*L/3
+    x8 = 3*L/4
+    x9 = 5*L/6
+    x10 = 11*L/12
+    out_W = ca.SX(3, 24)
+    out_W[0, 0] = x0
+    out_W[0, 2] = x1
+    out_W[0, 4] = x2
+    out_W[0, 6] = x3
+    out_W[0, 8] = x4
+    out_W[0, 10] = x5
+    out_W[0, 12] = x6
+    out_W[0, 14] = x7
+    out_W[0, 16] = x8
+    out_W[0, 18] = x9
+    out_W[0, 20] = x10
+    out_W[0, 22] = L
+    out_W[1, 1] = x0
+    out_W[1, 3] = x1
+    out_W[1, 5] = x2
+    out_W[1, 7] = x3
+    out_W[1, 9] = x4
+    out_W[1, 11] = x5
+    out_W[1, 13] = x6
+    out_W[1, 15] = x7
+    out_W[1, 17] = x8
+    out_W[1, 19] = x9
+    out_W[1, 21] = x10
+    out_W[1, 23] = L
+    return ca.Function("root_moments", [theta, p], [out_W], ["theta", "p"], ["W"])
+
+
 def M_horizontal() -> ca.Function:
     """Inertia matrix of the horizontal subsystem; q = [theta1, beam_y1, beam_y2, beam_y3, beam_y4, beam_y5, beam_y6, beam_y7, beam_y8, beam_y9, beam_y10, beam_y11, beam_y12].
 
