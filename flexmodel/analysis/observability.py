@@ -330,7 +330,11 @@ class ObservabilitySystem(CurveSystem):
         theta = plane.embed([a, b])
         nj = sub.n_joints
         M22 = sub.M(theta, p)[nj:, nj:]
-        reads = [_reading_sx(sub, s, theta, p, lam, phi) for s in sensors]
+        # a structural (numerically nil, 1e-300) dependence on both angles: a sensor whose
+        # lines are straight (coord:w3 on FLEBOT II: theta3 = const) leaves the cut solvers'
+        # Jacobian structurally singular otherwise
+        eps = 1e-300 * (ca.sin(a) + ca.sin(b) + 3)
+        reads = [_reading_sx(sub, s, theta, p, lam, phi) + eps for s in sensors]
         self.readings = ca.Function("readings", [ca.vertcat(a, b, lam, phi), p], [ca.vcat(reads)])
         F = ca.vertcat(eigen_residual(sub, theta, p, lam, phi, M22), reads[0])
         F = ca.vertcat(F, ca.dot(phi, M22 @ phi) - 1)
@@ -494,7 +498,7 @@ def unobservable_points(
             lo, hi = float(s[k]), float(s[k + 1])
             ref = _readings_on_cut(sub, sens[0], np.array([th_of(lo)]), params)[2][0]
 
-            def f(b: float, ref: np.ndarray = ref) -> float:
+            def f(b: float, ref: np.ndarray = ref, mode: int = mode) -> float:
                 g1, _, sh = _readings_on_cut(sub, sens[0], np.array([th_of(b)]), params)
                 mats = sub.matrices(th_of(b), params)
                 sgn = np.sign(ref[:, mode - 1] @ mats["M22"] @ sh[0][:, mode - 1]) or 1.0
