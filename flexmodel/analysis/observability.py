@@ -341,10 +341,13 @@ class ObservabilitySystem(CurveSystem):
         x = ca.vertcat(a, b, lam, phi)
         self.m = m
         super().__init__(x, p, F)
-        Fs = ca.vertcat(F, *reads[1:2])
-        self.square = ca.rootfinder(
-            "square", "newton", ca.Function("Fs", [x, p], [Fs]), {"error_on_fail": False}
-        )
+        #: Newton on the square system (two sensors: both readings zero), else None
+        self.square: ca.Function | None = None
+        if len(sensors) >= 2:
+            Fs = ca.vertcat(F, reads[1])
+            self.square = ca.rootfinder(
+                "square", "newton", ca.Function("Fs", [x, p], [Fs]), {"error_on_fail": False}
+            )
 
 
 @cache
@@ -665,6 +668,7 @@ def unobservable_set_points(
             continue
         r = np.array([float(np.array(sys.readings(x, p))[1, 0]) for x in ln.unknowns])
         for k in np.nonzero(np.sign(r[:-1]) * np.sign(r[1:]) < 0)[0]:
+            assert sys.square is not None
             x = np.array(sys.square(ln.unknowns[k], p)).ravel()
             try:
                 pt = _verify(sub, sens, ln.mode, plane, x[:2], params)

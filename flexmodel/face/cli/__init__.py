@@ -40,6 +40,7 @@ from flexmodel.face.cli import (
     common,
     info,
     loop,
+    observe,
     outputs,
     shaper,
     simulate,
@@ -50,7 +51,10 @@ from flexmodel.face.cli import (
 
 __all__ = ["main", "build_parser", "COMMANDS", "MODEL_FREE"]
 
-_GROUPS: tuple[ModuleType, ...] = (info, singular, loop, shaper, simulate, vsmfc, studies, outputs)
+_GROUPS: tuple[ModuleType, ...] = (
+    info, singular, loop, shaper, simulate, vsmfc, studies, outputs,
+    observe,
+)  # fmt: skip
 
 #: The commands, in the order of ``flexmodel --help`` and of argparse's
 #: "invalid choice" message.
@@ -58,6 +62,7 @@ COMMANDS = (
     "modes", "singular", "lines", "subspace", "crossings", "models", "derive", "bench",
     "reproduce", "poles", "step", "shaper", "simulate", "sensitivity", "export", "sweep",
     "design", "vsmfc", "figures",
+    "observe",
 )  # fmt: skip
 
 #: The commands that need no model (``main`` loads none for them).

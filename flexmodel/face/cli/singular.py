@@ -25,6 +25,7 @@ from flexmodel.core.errors import ConfigurationError
 from flexmodel.core.model import Model
 from flexmodel.core.validation import check_angle
 from flexmodel.face.cli import common as C
+from flexmodel.face.cli import observe as O
 from flexmodel.numerics import wrap
 
 __all__ = ["COMMANDS", "register"]
@@ -68,6 +69,7 @@ def _add_singular(subparsers: C.Subparsers, model: Model) -> None:
     C.add_joints(p, model, repeat=first)
     C.add_plane(p)
     _add_modes(p)
+    O.add_sensor(p)
     C.add_common(p, model)
     p.set_defaults(func=_cmd_singular)
 
@@ -78,6 +80,14 @@ def _cmd_singular(args: argparse.Namespace, model: Model) -> int:
     points: list[dict[str, Any]] = []
     out: dict[str, Any] = {"points": points}
     modes = _modes(args, sub, out) if sub.n_elastic else None
+    sensors = getattr(args, "sensor", None)
+
+    def find(v: float | None, plane: Any) -> list[Any]:
+        if sensors:  # where the sensor set cannot see a mode (flexmodel.analysis.observability)
+            out["sensors"] = list(sensors)
+            return O.sensor_points(sub, sensors, v, params, plane, modes)
+        return singular_points(sub, v, params, plane=plane, modes=modes)
+
     if sub.d == 0 or not model.configuration:
         c = controllability_number(sub, params)
         out["configuration_dimension"] = 0
@@ -108,7 +118,7 @@ def _cmd_singular(args: argparse.Namespace, model: Model) -> int:
                 raise ConfigurationError(f"give --{a} DEG (repeatable): the cuts of the plane")
             for v in values:
                 va = check_angle(f"--{a}", v, "deg")
-                for pt in singular_points(sub, math.radians(va), params, plane=plane, modes=modes):
+                for pt in find(math.radians(va), plane):
                     points.append(
                         {
                             f"{a}_deg": va,
@@ -118,7 +128,7 @@ def _cmd_singular(args: argparse.Namespace, model: Model) -> int:
                     )
         else:
             b = plane.vary[0]
-            for pt in singular_points(sub, None, params, plane=plane, modes=modes):
+            for pt in find(None, plane):
                 points.append({"mode": pt.mode, f"{b}_deg": math.degrees(pt.angles[-1])})
 
     def text() -> Iterator[str]:
@@ -149,6 +159,7 @@ def _add_lines(subparsers: C.Subparsers, model: Model) -> None:
     C.add_subsystem(p, model)
     C.add_plane(p)
     _add_modes(p)
+    O.add_sensor(p)
     C.add_common(p, model)
     p.set_defaults(func=_cmd_lines)
 
@@ -184,6 +195,12 @@ def _cmd_lines(args: argparse.Namespace, model: Model) -> int:
             f"{', '.join(sub.configuration) or 'no joint angle'}: no singular lines "
             "(its singular set is points or nothing: flexmodel singular)"
         )
+    elif getattr(args, "sensor", None):
+        chosen_s: dict[str, Any] = {}
+        out["modes"] = list(_modes(args, sub, chosen_s))
+        modes_note = chosen_s.get("modes_note")
+        out.update(O.sensor_lines(sub, args.sensor, params, plane, tuple(out["modes"])))
+        lines = out.pop("_lines", [])
     elif sub.n_joints != 1:
         out["note"] = (
             f"the {sub.name} subsystem has {sub.n_joints} inputs: no singular lines "
