@@ -28,6 +28,18 @@ from flexmodel.analysis.lines import (
     nearest_segment,
 )
 from flexmodel.analysis.maps import plane_configurations, save_map
+from flexmodel.analysis.observability import (
+    OBSERVABLE_TOL,
+    ModalObservability,
+    ObservabilitySystem,
+    UnobservablePoint,
+    modal_observability,
+    observability_matrix,
+    observe,
+    unobservable_lines,
+    unobservable_points,
+    unobservable_set_points,
+)
 from flexmodel.analysis.sensitivity import frequency_sensitivities, line_sensitivity
 from flexmodel.analysis.singular import (
     AXIS_REL_TOL,
@@ -61,6 +73,16 @@ from flexmodel.analysis.workspace import (
 )
 
 __all__ = [
+    "OBSERVABLE_TOL",
+    "ModalObservability",
+    "ObservabilitySystem",
+    "UnobservablePoint",
+    "modal_observability",
+    "observability_matrix",
+    "observe",
+    "unobservable_lines",
+    "unobservable_points",
+    "unobservable_set_points",
     "controllability_matrix",
     "krylov_matrix",
     "sigma_function",

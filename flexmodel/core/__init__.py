@@ -49,6 +49,15 @@ from flexmodel.core.plane import (
 from flexmodel.core.progress import (
     Progress,
 )
+from flexmodel.core.sensors import (
+    DEFAULT_NOISE_SD,
+    KINDS,
+    Sensor,
+    output_matrices,
+    parse_sensor,
+    parse_sensors,
+    sensor_rows,
+)
 from flexmodel.core.util import (
     cache_dir,
     jsonable,
@@ -63,6 +72,13 @@ from flexmodel.core.validation import (
 )
 
 __all__ = [
+    "Sensor",
+    "KINDS",
+    "DEFAULT_NOISE_SD",
+    "parse_sensor",
+    "parse_sensors",
+    "output_matrices",
+    "sensor_rows",
     "FlexmodelError",
     "ParameterError",
     "ConfigurationError",
