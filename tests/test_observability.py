@@ -154,7 +154,6 @@ def test_observability_sigma_against_lapack():
     assert np.allclose(got, ref, rtol=1e-10, atol=1e-12 * ref[0])
 
 
-@pytest.mark.slow
 def test_encoder_is_blind_where_the_mode_is_uncontrollable():
     """A collocated encoder sees mode i iff the mode's joint reaction M12 phi_i is nonzero:
     its unobservable points are the singular points of the controllability analysis."""

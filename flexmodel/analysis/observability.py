@@ -54,14 +54,13 @@ from functools import cache
 
 import casadi as ca
 import numpy as np
-import scipy.linalg
 
 from flexmodel.analysis.lines import Line
 from flexmodel.analysis.singular import eigen_residual, trace_line
 from flexmodel.core.errors import ConfigurationError, NumericalError
 from flexmodel.core.model import Config, Plane, Subsystem
 from flexmodel.core.params import Parameters
-from flexmodel.core.sensors import Sensor, parse_sensors, sensor_rows
+from flexmodel.core.sensors import Sensor, _tip_jacobian, parse_sensors, sensor_rows
 from flexmodel.numerics.continuation import CurveSystem, wrap
 
 __all__ = [
@@ -278,33 +277,48 @@ def observe(
 # ---------------------------------------------------------------------------
 
 
+def _rows_sx(sub: Subsystem, sensor: Sensor, theta: ca.SX, p: ca.SX) -> tuple[ca.SX, ...]:
+    """The rows ``(cq, cv, ca)`` (1 x nq) of one sensor, symbolic in ``theta`` and ``p``."""
+    model = sub.model
+    idx = list(model.metadata.subsystems[sub.name].indices)
+    nq, nj = len(idx), sub.n_joints
+    cq, cv, ca_ = ca.SX(1, nq), ca.SX(1, nq), ca.SX(1, nq)
+    if sensor.kind in ("coord", "rate"):
+        k = model.coordinates.index(sensor.target)
+        if k in idx:
+            (cq if sensor.kind == "coord" else cv)[0, idx.index(k)] = 1
+    elif sensor.kind == "accel":
+        q = ca.vertcat(theta, ca.SX(len(model.coordinates) - len(model.joints), 1))
+        J = _tip_jacobian(model, sensor.target)(q, p)
+        ca_ = ca.hcat([J["xyz".index(str(sensor.axis)), i] for i in idx])
+    else:
+        W = model.function("root_moments")(theta, p)
+        r = 3 * [lk.name for lk in model.metadata.links].index(sensor.target)
+        r += 2 if sensor.kind == "torsion" else "xy".index(str(sensor.axis))
+        nj_model = len(model.joints)
+        w = ca.hcat([W[r, i - nj_model] for i in idx[nj:]])
+        cq = ca.horzcat(ca.SX(1, nj), w @ sub.K(theta, p)[nj:, nj:])
+    return cq, cv, ca_
+
+
 def _reading_sx(
     sub: Subsystem, sensor: Sensor, theta: ca.SX, p: ca.SX, lam: ca.SX, phi: ca.SX
 ) -> ca.SX:
     """``(cq - lam ca + cv) psi`` of one sensor, symbolic (zero where it misses the mode)."""
-    model = sub.model
-    idx = list(model.metadata.subsystems[sub.name].indices)
-    nq, nj = len(idx), sub.n_joints
+    nj = sub.n_joints
     M = sub.M(theta, p)
     psi = ca.vertcat(-ca.solve(M[:nj, :nj], M[:nj, nj:] @ phi), phi)
-    if sensor.kind in ("coord", "rate"):
-        k = model.coordinates.index(sensor.target)
-        return psi[idx.index(k)] if k in idx else ca.SX(0)
-    if sensor.kind == "accel":
-        from flexmodel.core.sensors import _tip_jacobian
+    cq, cv, ca_ = _rows_sx(sub, sensor, theta, p)
+    return (cq + cv - lam * ca_) @ psi
 
-        q = ca.vertcat(theta, ca.SX(len(model.coordinates) - len(model.joints), 1))
-        J = _tip_jacobian(model, sensor.target)(q, p)
-        row = ca.hcat([J["xyz".index(str(sensor.axis)), i] for i in idx])
-        return -lam * (row @ psi)
-    W = model.function("root_moments")(theta, p)
-    r = 3 * [lk.name for lk in model.metadata.links].index(sensor.target)
-    r += 2 if sensor.kind == "torsion" else "xy".index(str(sensor.axis))
-    nj_model = len(model.joints)
-    w = ca.hcat([W[r, i - nj_model] for i in idx[nj:]])
-    K22 = sub.K(theta, p)[nj:, nj:]
-    del nq
-    return w @ (K22 @ phi)
+
+@cache
+def _scan_function(sub: Subsystem, sensor: Sensor) -> ca.Function:
+    """(theta, p) -> (M, K, cq, cv, ca) of ``sub`` and one sensor, for batched scans."""
+    theta = ca.SX.sym("theta", len(sub.model.joints))
+    p = ca.SX.sym("p", len(sub.model.Params.NAMES))
+    rows = _rows_sx(sub, sensor, theta, p)
+    return ca.Function("scan", [theta, p], [sub.M(theta, p), sub.K(theta, p), *rows])
 
 
 class ObservabilitySystem(CurveSystem):
@@ -361,24 +375,30 @@ def _readings_on_cut(
     thetas: np.ndarray,
     params: Parameters | None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Signed readings (n, m), eigenvalues (n, m), shapes (n, m, m) along a path, sign-carried."""
-    n, m = len(thetas), sub.n_elastic
-    g = np.zeros((n, m))
-    lams = np.zeros((n, m))
-    shapes = np.zeros((n, m, m))
-    prev = None
-    for k, th in enumerate(thetas):
-        mats = sub.matrices(th, params)
-        lam, phi = scipy.linalg.eigh(mats["K22"], mats["M22"])
-        if prev is not None:
-            sgn = np.sign(np.einsum("ij,ij->j", prev, mats["M22"] @ phi))
-            phi = phi * np.where(sgn == 0, 1.0, sgn)
-        prev = phi
-        psi = _psi(mats, phi)
-        cq, cv, ca_ = sensor_rows(sub, sensor, th, params)
-        g[k] = (cq + cv) @ psi - lam * (ca_ @ psi)
-        lams[k], shapes[k] = lam, phi
-    return g, lams, shapes
+    """Signed readings (n, m), eigenvalues (n, m), shapes (n, m, m) along a path, sign-carried.
+
+    Evaluated in one batch (CasADi ``map``), the clamped problems by LAPACK on the stack.
+    """
+    n, m, nj = len(thetas), sub.n_elastic, sub.n_joints
+    nq = nj + m
+    f = _scan_function(sub, sensor).map(n)
+    p = sub.model.pvec(params)
+    Ms, Ks, cq, cv, ca_ = (np.array(v) for v in f(np.asarray(thetas).T, p))
+    M = Ms.reshape(nq, n, nq).transpose(1, 0, 2)
+    K = Ks.reshape(nq, n, nq).transpose(1, 0, 2)
+    M11, M12, M22, K22 = M[:, :nj, :nj], M[:, :nj, nj:], M[:, nj:, nj:], K[:, nj:, nj:]
+    Lc = np.linalg.cholesky(M22)
+    Li = np.linalg.inv(Lc)
+    lam, U = np.linalg.eigh(Li @ K22 @ Li.transpose(0, 2, 1))
+    phi = Li.transpose(0, 2, 1) @ U  # mass-normalised clamped shapes
+    for k in range(1, n):
+        sgn = np.sign(np.einsum("ij,ik,kj->j", phi[k - 1], M22[k], phi[k]))
+        phi[k] = phi[k] * np.where(sgn == 0, 1.0, sgn)
+    psi = np.concatenate([-np.linalg.solve(M11, M12 @ phi), phi], axis=1)
+    rq = (cq + cv).reshape(n, nq)
+    ra = ca_.reshape(n, nq)
+    g = np.einsum("nq,nqm->nm", rq, psi) - lam * np.einsum("nq,nqm->nm", ra, psi)
+    return g, lam, phi
 
 
 @dataclass(frozen=True)
@@ -503,8 +523,7 @@ def unobservable_points(
 
             def f(b: float, ref: np.ndarray = ref, mode: int = mode) -> float:
                 g1, _, sh = _readings_on_cut(sub, sens[0], np.array([th_of(b)]), params)
-                mats = sub.matrices(th_of(b), params)
-                sgn = np.sign(ref[:, mode - 1] @ mats["M22"] @ sh[0][:, mode - 1]) or 1.0
+                sgn = np.sign(ref[:, mode - 1] @ sh[0][:, mode - 1]) or 1.0
                 return float(g1[0, mode - 1] * sgn)
 
             fa, fb = f(lo), f(hi)
