@@ -51,7 +51,11 @@ _REQUIRED = {
 
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _AXES = ("x", "y", "z")
-_TOP_KEYS = {"name", "title", "gravity", "parameters", "chain", "coordinates", "subsystems"}
+_TOP_KEYS = {
+    "name", "title", "gravity", "parameters", "chain", "coordinates", "subsystems", "sensors",
+}  # fmt: skip
+#: The sensor kinds of a ``[sensors]`` spec (flexmodel.core.sensors checks the rest on load).
+_SENSOR_KINDS = ("coord", "rate", "strain", "torsion", "accel")
 _JOINT_KEYS = {"joint", "axis", "inertia", "servo_gain"}
 _LINK_KEYS = {
     "link",
@@ -139,6 +143,8 @@ class Description:
     subsystems: tuple[tuple[str, tuple[str, ...]], ...]
     source: str
     sha256: str
+    #: ``[sensors]``: (name, spec) pairs, in the description's order (optional)
+    sensors: tuple[tuple[str, str], ...] = ()
 
     @property
     def joints(self) -> tuple[Joint, ...]:
@@ -177,6 +183,8 @@ def meaning_key(desc: Description) -> str:
         "redefinitions": [dataclasses.asdict(r) for r in desc.redefinitions],
         "subsystems": [list(s) for s in desc.subsystems],
     }
+    if desc.sensors:  # only when given: the keys of descriptions without sensors stay
+        content["sensors"] = [list(s) for s in desc.sensors]
     text = json.dumps(_normal(content), sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -305,6 +313,7 @@ class _Parser:
         redefs = self.parse_redefinitions(data.get("coordinates", {}))
         subs = self.parse_subsystems(data.get("subsystems", {}), chain)
         self.check_generated_names(chain, redefs)
+        sensors = self.parse_sensors(data.get("sensors", {}))
         return Description(
             name=name,
             title=title,
@@ -315,7 +324,23 @@ class _Parser:
             subsystems=subs,
             source=text,
             sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
+            sensors=sensors,
         )
+
+    def parse_sensors(self, table: Any) -> tuple[tuple[str, str], ...]:
+        """``[sensors]``: ``NAME = "KIND:TARGET[:AXIS][@NOISE_SD]"`` (docs/robots.md)."""
+        if not isinstance(table, dict):
+            raise self.fail('[sensors] must be a table of NAME = "KIND:TARGET[:AXIS]"')
+        out = []
+        for name, spec in table.items():
+            self.ident(name, "[sensors] name")
+            if not isinstance(spec, str) or spec.split(":")[0].strip().lower() not in _SENSOR_KINDS:
+                raise self.fail(
+                    f"[sensors] {name} must be a spec string KIND:TARGET[:AXIS][@NOISE_SD] with "
+                    f"KIND one of {', '.join(_SENSOR_KINDS)}, got {spec!r}"
+                )
+            out.append((name, spec.strip()))
+        return tuple(out)
 
     def parse_parameters(self, table: Any) -> None:
         if not isinstance(table, dict) or not table:

@@ -126,6 +126,8 @@ def metadata(model: ChainModel, blocks: list[Block], uncoupled: list[int]) -> di
         "subsystems": subs,
         "uncoupled": tuple(str(model.q[i]) for i in uncoupled),
         "notes": tuple(model.notes),
+        # the description's named sensors (only when it has some: other modules unchanged)
+        **({"sensors": dict(desc.sensors)} if desc.sensors else {}),
     }
 
 

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from conftest import MODEL, random_params
 
+import flexmodel
 from flexmodel.analysis import singular_points
 from flexmodel.analysis.observability import (
     modal_observability,
@@ -21,7 +22,7 @@ from flexmodel.analysis.observability import (
     unobservable_points,
 )
 from flexmodel.core.errors import ConfigurationError, ParameterError
-from flexmodel.core.sensors import Sensor, output_matrices, parse_sensor
+from flexmodel.core.sensors import Sensor, named_sensors, output_matrices, parse_sensor
 from flexmodel.face.cli import main
 
 H = MODEL.subsystem("horizontal")
@@ -198,3 +199,59 @@ def test_cli_singular_sensor(capsys):
     b = math.degrees(math.acos(-2 * 0.5 / (3 * 0.44)))
     assert [p["mode"] for p in out["points"]] == [1, 1]
     assert [p["theta3_deg"] for p in out["points"]] == pytest.approx([-b, b], abs=1e-7)
+
+
+ONE_LINK = """
+name = "onelink_sensors"
+title = "One flexible link with named sensors"
+gravity = 0.0
+
+[parameters]
+L = { value = 0.8, unit = "m", doc = "length" }
+EI = { value = 5.0, unit = "N m^2", doc = "bending stiffness" }
+m = { value = 0.4, unit = "kg", doc = "tip mass" }
+Ih = { value = 0.05, unit = "kg m^2", doc = "hub inertia" }
+Lambda1 = { value = 5.0, unit = "N m s/rad", doc = "servo gain" }
+
+[[chain]]
+joint = "theta1"
+axis = "z"
+inertia = "Ih"
+servo_gain = "Lambda1"
+
+[[chain]]
+fixed = "y"
+angle_deg = 90
+
+[[chain]]
+link = "beam"
+length = "L"
+EI = "EI"
+tip_mass = "m"
+
+[sensors]
+hub = "coord:theta1@2e-4"
+gauge = "strain:beam:y"
+"""
+
+
+def test_cantilever_root_moment_and_named_sensors(tmp_path):
+    """One cantilever with a tip mass: a tip deflection delta needs the tip load
+    F = 3 EI delta / L^3 (Euler-Bernoulli), whose root moment is F L = 3 EI delta / L^2; the
+    tip node's base-frame Y per hub angle is its radius L.  The description names two
+    sensors (its [sensors] table)."""
+    path = tmp_path / "onelink.toml"
+    path.write_text(ONE_LINK)
+    model = flexmodel.load_model(str(path))
+    named = named_sensors(model)
+    assert list(named) == ["hub", "gauge"]
+    assert named["hub"].spec == "coord:theta1" and named["hub"].noise_sd == 2e-4
+    assert parse_sensor("gauge@0.03", model).noise_sd == 0.03
+    sub = model.subsystem(model.subsystem_names[0])
+    L, EI = 0.8, 5.0
+    Cq, _, Ca = output_matrices(sub, ["gauge", "accel:beam:y"], {})
+    delta = 0.013
+    assert Cq[0] @ [0.0, delta] == pytest.approx(3 * EI * delta / L**2, rel=1e-12)
+    assert Ca[1] == pytest.approx([L, 1.0], rel=1e-12)
+    with pytest.raises(ConfigurationError, match="named sensors of model onelink_sensors"):
+        parse_sensor("nosuch", model)

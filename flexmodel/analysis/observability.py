@@ -159,7 +159,8 @@ def modal_observability(
             scale = math.sqrt(float(r @ r + v @ v)) * float(np.linalg.norm(psi[:, i]))
             rel[i, s] = per[i, s] / scale if scale > 0 else 0.0
     obs = np.sqrt((per**2).sum(axis=1))
-    return ModalObservability(w, per, obs, rel, (rel >= OBSERVABLE_TOL).any(axis=1), sens)
+    seen = np.asarray((rel >= OBSERVABLE_TOL).any(axis=1))
+    return ModalObservability(w, per, obs, rel, seen, sens)
 
 
 def observability_matrix(
@@ -434,7 +435,8 @@ def _verify(
     ang: Sequence[float],
     params: Parameters | None,
 ) -> UnobservablePoint:
-    th = plane.theta(*ang)
+    vals = [float(a) for a in ang if a is not None]
+    th = plane.theta(*vals)
     mo = modal_observability(sub, sensors, th, params)
     rel = float(mo.relative[mode - 1].max())
     if rel >= OBSERVABLE_TOL:
@@ -442,7 +444,7 @@ def _verify(
             f"mode {mode} at {dict(zip(plane.vary, map(float, ang)))} rad: the sensors read "
             f"{rel:.3e} >= {OBSERVABLE_TOL:g} (relative); the root did not converge"
         )
-    angles = tuple(float(wrap(a)) for a in ang)
+    angles = tuple(float(wrap(a)) for a in vals)
     return UnobservablePoint(mode, angles, tuple(plane.vary), float(mo.frequencies[mode - 1]), rel)
 
 
@@ -621,7 +623,8 @@ def unobservable_lines(
             failure = None
         except NumericalError as exc:
             arr, closed, failure = x0[None, :], False, str(exc)
-        lines.append(Line(mode, arr[:, 0], arr[:, 1], closed, tuple(plane.vary), arr, failure))
+        names = (plane.vary[0], plane.vary[1])
+        lines.append(Line(mode, arr[:, 0], arr[:, 1], closed, names, arr, failure))
     lines.sort(key=lambda ln: (ln.mode, float(wrap(ln.a[0]))))
     return lines
 

@@ -42,6 +42,10 @@ spec                     what it measures (sign convention)                     
                          acceleration, no gravity term
 =======================  ==========================================================  =======
 
+A description may name sensors (its optional ``[sensors]`` table,
+``NAME = "SPEC"``, docs/robots.md; kept in the generated ``METADATA["sensors"]``):
+a bare ``NAME`` is then a spec too (:func:`named_sensors`).
+
 ``@NOISE_SD`` sets the noise standard deviation in the sensor's unit
 (default :data:`DEFAULT_NOISE_SD` of its kind).  The moments are those of
 the chain's compliance (Castigliano, docs/model.md): the elastic
@@ -77,6 +81,7 @@ __all__ = [
     "Sensor",
     "parse_sensor",
     "parse_sensors",
+    "named_sensors",
     "output_matrices",
     "sensor_rows",
 ]
@@ -155,14 +160,20 @@ def parse_sensor(spec: str, model: Model) -> Sensor:
     """
     if not isinstance(spec, str):
         raise ConfigurationError(f"a sensor spec is a string KIND:TARGET[:AXIS], got {spec!r}")
+    named = model.metadata.raw.get("sensors") or {}
+    if ":" not in spec and spec.split("@")[0].strip() in named:
+        name, _, sd_text = spec.partition("@")
+        base = named[name.strip()]
+        spec = base if not sd_text else f"{base.split('@')[0]}@{sd_text}"
     m = _SPEC.match(spec)
     body, noise = (m.group(1), m.group(2)) if m else (spec, None)
     parts = [s.strip() for s in body.split(":")]
     kind = parts[0].lower()
     if kind not in KINDS:
+        names = f"; named sensors of model {model.name}: {', '.join(named)}" if named else ""
         raise ConfigurationError(
             f"unknown sensor kind {parts[0]!r} in {spec!r}; expected one of {', '.join(KINDS)} "
-            "(KIND:TARGET[:AXIS][@NOISE_SD])"
+            f"(KIND:TARGET[:AXIS][@NOISE_SD]){names}"
         )
     n_expected = 3 if kind in _AXES else 2
     if len(parts) != n_expected or not all(parts[1:]):
@@ -222,6 +233,28 @@ def parse_sensor(spec: str, model: Model) -> Sensor:
             )
     canon = ":".join([kind, target] + ([axis] if axis is not None else []))
     return Sensor(canon, kind, target, axis, sd, unit)
+
+
+def named_sensors(model: Model) -> dict[str, Sensor]:
+    """The sensors a model's description names (its ``[sensors]`` table), parsed.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+
+    Returns
+    -------
+    dict of str to Sensor
+        Name -> sensor, in the description's order (empty without a ``[sensors]`` table).
+
+    Raises
+    ------
+    ConfigurationError, ParameterError
+        If a named spec does not fit the model (:func:`parse_sensor`).
+    """
+    named = model.metadata.raw.get("sensors") or {}
+    return {str(k): parse_sensor(str(v), model) for k, v in named.items()}
 
 
 def parse_sensors(specs: Sequence[str | Sensor], model: Model) -> tuple[Sensor, ...]:

@@ -7,6 +7,7 @@ module that knows FLEBOT II's points and statements).
 May import every layer; nothing imports it.
 """
 
+from flexmodel.face.figures.observability import observability_lines_figure
 from flexmodel.face.figures.plots import (
     FORMATS,
     fig3,
@@ -33,6 +34,7 @@ from flexmodel.face.figures.vsmfc import (
 )
 
 __all__ = [
+    "observability_lines_figure",
     "sweep_distance",
     "fig3",
     "fig4",
