@@ -15,6 +15,8 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "docs" / "figures"
 
@@ -53,7 +55,11 @@ def placement(model: flexmodel.Model) -> dict[str, object]:
         hs, vs = _moving(h, specs), _moving(v, specs)
         row: dict[str, object] = {"horizontal_sensors": hs, "vertical_sensors": vs}
         if len(hs) == 1:
-            row["horizontal_lines"] = lines_json(unobservable_lines(h, hs[0]))
+            # every 10th point of each piece: the figure holds the full lines
+            row["horizontal_lines"] = [
+                {k: (np.round(v[::10], 3).tolist() if k != "mode" else v) for k, v in pc.items()}
+                for pc in lines_json(unobservable_lines(h, hs[0]))
+            ]
             row["horizontal_points"] = []
         else:
             row["horizontal_lines"] = []
