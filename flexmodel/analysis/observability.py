@@ -432,7 +432,7 @@ def _verify(
     sensors: tuple[Sensor, ...],
     mode: int,
     plane: Plane,
-    ang: Sequence[float],
+    ang: Sequence[float | None] | np.ndarray,
     params: Parameters | None,
 ) -> UnobservablePoint:
     vals = [float(a) for a in ang if a is not None]

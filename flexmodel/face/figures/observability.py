@@ -88,8 +88,10 @@ def observability_lines_figure(
             ax.plot(
                 [np.degrees(p.angles[0]) for p in pts],
                 [np.degrees(p.angles[1]) for p in pts],
-                "kso"[k % 3],
-                ms=6,
+                ls="none",
+                marker="so^"[k % 3],
+                color="k",
+                ms=7,
                 mfc="none",
                 label=f"{name}: blind",
             )
