@@ -255,3 +255,24 @@ def test_cantilever_root_moment_and_named_sensors(tmp_path):
     assert Ca[1] == pytest.approx([L, 1.0], rel=1e-12)
     with pytest.raises(ConfigurationError, match="named sensors of model onelink_sensors"):
         parse_sensor("nosuch", model)
+
+
+def test_in_plane_tip_load_bending_moments():
+    """A static load F on m3 along link 3's in-plane normal n3 (the direction of v3).
+
+    m3's in-plane displacement is ``v2 n2 + v3 n3`` (docs/model.md), so the load's generalised
+    forces are ``Q_v3 = F n3.n3 = F`` and ``Q_v2 = F n2.n3 = F cos(theta3)``.  Link 3 is a
+    cantilever with a tip load along its ``+ex``: root bending ``+F l3``.  At link 2's root
+    the load's lever is its position's component along n3's normal t3,
+    ``l2 cos(theta3) + l3``: ``|bending| = F |l2 cos(theta3) + l3|``.
+    """
+    par = random_params(np.random.default_rng(11))
+    for th3 in (0.6, -2.2, 2.9):
+        cfg = {"theta3": th3}
+        K22 = V.matrices(cfg, par)["K22"]
+        F = 2.3
+        e = np.linalg.solve(K22, [F * math.cos(th3), F])
+        Cq, _, _ = output_matrices(V, ["strain:link3:x", "strain:link2:x"], cfg, par)
+        y = Cq @ np.concatenate([[0.0, 0.0], e])
+        assert y[0] == pytest.approx(F * par.l3, rel=1e-10)
+        assert abs(y[1]) == pytest.approx(F * abs(par.l2 * math.cos(th3) + par.l3), rel=1e-10)

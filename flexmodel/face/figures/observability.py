@@ -52,7 +52,7 @@ def observability_lines_figure(
     ConfigurationError
         If the subsystem or plane does not fit.
     """
-    fig = Figure(figsize=(7.0, 6.0))
+    fig = Figure(figsize=(7.0, 7.0))
     ax = fig.add_subplot()
     style = {1: "-", 2: "--"}
     names = plane.vary if plane is not None else sub.model.plane().vary
@@ -100,5 +100,5 @@ def observability_lines_figure(
     ax.set_xlabel(f"{names[0]} [deg]")
     ax.set_ylabel(f"{names[1]} [deg]")
     ax.set_title(f"{sub.model.title}: {sub.name} subsystem (mode 1 solid, mode 2 dashed)")
-    ax.legend(loc="upper right", fontsize=7)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=2, fontsize=8)
     return fig
