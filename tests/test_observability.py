@@ -19,6 +19,7 @@ from flexmodel.analysis import singular_points
 from flexmodel.analysis.observability import (
     modal_observability,
     observe,
+    servo_plant,
     unobservable_points,
 )
 from flexmodel.core.errors import ConfigurationError, ParameterError
@@ -235,6 +236,7 @@ gauge = "strain:beam:y"
 """
 
 
+@pytest.mark.slow
 def test_cantilever_root_moment_and_named_sensors(tmp_path):
     """One cantilever with a tip mass: a tip deflection delta needs the tip load
     F = 3 EI delta / L^3 (Euler-Bernoulli), whose root moment is F L = 3 EI delta / L^2; the
@@ -276,3 +278,22 @@ def test_in_plane_tip_load_bending_moments():
         y = Cq @ np.concatenate([[0.0, 0.0], e])
         assert y[0] == pytest.approx(F * par.l3, rel=1e-10)
         assert abs(y[1]) == pytest.approx(F * abs(par.l2 * math.cos(th3) + par.l3), rel=1e-10)
+
+
+def test_servo_plant_outputs_match_the_equation_of_motion():
+    """y = C x + D u of the servo-loop plant equals the sensors' map of Eq. (13)'s motion:
+    M q'' = L Lambda (u - L^T q') - K q solved here, then y = Cq q + Cv q' + Ca q''."""
+    rng = np.random.default_rng(12)
+    cfg = {"theta2": 0.5, "theta3": -1.2}
+    specs = ["coord:theta1", "rate:w3", "strain:link2:y@0.02", "accel:link3:y"]
+    pl = servo_plant(H, specs, cfg)
+    mats = H.matrices(cfg)
+    M, K = mats["M"], mats["K"]
+    lam = MODEL.Params().Lambda1
+    q, qd, u = rng.normal(size=3), rng.normal(size=3), rng.normal(size=1)
+    qdd = np.linalg.solve(M, np.array([lam * (u[0] - qd[0]), 0.0, 0.0]) - K @ q)
+    Cq, Cv, Ca = output_matrices(H, specs, cfg)
+    x = np.concatenate([q, qd])
+    assert pl["C"] @ x + pl["D"] @ u == pytest.approx(Cq @ q + Cv @ qd + Ca @ qdd, rel=1e-12)
+    assert pl["A"] @ x + pl["B"] @ u == pytest.approx(np.concatenate([qd, qdd]), rel=1e-12)
+    assert np.diag(pl["R"]) == pytest.approx([1e-8, 1e-6, 4e-4, 1e-4])

@@ -60,7 +60,13 @@ from flexmodel.analysis.singular import eigen_residual, trace_line
 from flexmodel.core.errors import ConfigurationError, NumericalError
 from flexmodel.core.model import Config, Plane, Subsystem
 from flexmodel.core.params import Parameters
-from flexmodel.core.sensors import Sensor, _tip_jacobian, parse_sensors, sensor_rows
+from flexmodel.core.sensors import (
+    Sensor,
+    _tip_jacobian,
+    noise_covariance,
+    parse_sensors,
+    sensor_rows,
+)
 from flexmodel.numerics.continuation import CurveSystem, wrap
 
 __all__ = [
@@ -69,6 +75,7 @@ __all__ = [
     "modal_observability",
     "observability_matrix",
     "observe",
+    "servo_plant",
     "ObservabilitySystem",
     "UnobservablePoint",
     "unobservable_points",
@@ -205,19 +212,63 @@ def observability_matrix(
     return np.vstack(blocks)
 
 
-def _servo_plant(
-    sub: Subsystem, sensors: Sequence[Sensor | str], config: Config, params: Parameters | None
-) -> tuple[np.ndarray, np.ndarray]:
+def servo_plant(
+    sub: Subsystem,
+    sensors: Sequence[Sensor | str],
+    config: Config,
+    params: Parameters | None = None,
+) -> dict[str, np.ndarray]:
+    """The servo-loop plant of Eq. (13) with the sensors as outputs, ``x = [q; q']``.
+
+    ``x' = A x + B u``, ``y = C x + D u`` with ``u = theta_c'`` the velocity command
+    [rad/s], ``A = [[0, I], [-M^-1 K, -M^-1 L Lambda L^T]]``, ``B = [0; M^-1 L Lambda]``,
+    ``C = [Cq - Ca M^-1 K, Cv - Ca M^-1 L Lambda L^T]``, ``D = Ca M^-1 L Lambda`` (the
+    accelerations eliminated) and ``R = diag(noise_sd^2)``.
+
+    Parameters
+    ----------
+    sub : Subsystem
+        The subsystem (its joints need servo gains).
+    sensors : sequence of Sensor or str
+        The sensor set.
+    config : mapping or sequence
+        The configuration [rad].
+    params : Parameters, optional
+        The parameters (default: the model's defaults).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``A``, ``B``, ``C``, ``D`` and the noise covariance ``R``.
+
+    Raises
+    ------
+    ConfigurationError
+        If a joint has no servo gain, or a spec or the configuration is invalid.
+    """
     sens = parse_sensors(sensors, sub.model)
     mats = sub.matrices(config, params)
     M, K, L = mats["M"], mats["K"], mats["L"]
     lam = np.asarray(sub.servo_gains(sub.model.pvec(params)), dtype=float).ravel()
     D = L @ np.diag(lam) @ L.T
     nq = M.shape[0]
-    MK, MD = np.linalg.solve(M, K), np.linalg.solve(M, D)
+    MK, MD, MB = np.linalg.solve(M, K), np.linalg.solve(M, D), np.linalg.solve(M, L * lam)
     A = np.block([[np.zeros((nq, nq)), np.eye(nq)], [-MK, -MD]])
     Cq, Cv, Ca = (np.array(r) for r in zip(*(sensor_rows(sub, s, config, params) for s in sens)))
-    return A, np.hstack([Cq - Ca @ MK, Cv - Ca @ MD])
+    return {
+        "A": A,
+        "B": np.vstack([np.zeros((nq, len(lam))), MB]),
+        "C": np.hstack([Cq - Ca @ MK, Cv - Ca @ MD]),
+        "D": Ca @ MB,
+        "R": noise_covariance(sens),
+    }
+
+
+def _servo_plant(
+    sub: Subsystem, sensors: Sequence[Sensor | str], config: Config, params: Parameters | None
+) -> tuple[np.ndarray, np.ndarray]:
+    pl = servo_plant(sub, sensors, config, params)
+    return pl["A"], pl["C"]
 
 
 def observe(

@@ -84,6 +84,7 @@ __all__ = [
     "named_sensors",
     "output_matrices",
     "sensor_rows",
+    "noise_covariance",
 ]
 
 #: The sensor kinds, in the order of the table of the module docstring.
@@ -398,3 +399,19 @@ def output_matrices(
     sens = parse_sensors(sensors, sub.model)
     rows = [sensor_rows(sub, s, q, params) for s in sens]
     return tuple(np.array([r[k] for r in rows]) for k in range(3))  # type: ignore[return-value]
+
+
+def noise_covariance(sensors: Sequence[Sensor]) -> np.ndarray:
+    """The measurement noise covariance ``R = diag(noise_sd^2)`` of a sensor set.
+
+    Parameters
+    ----------
+    sensors : sequence of Sensor
+        The sensors (parsed; :func:`parse_sensors`).
+
+    Returns
+    -------
+    ndarray (n_sensors, n_sensors)
+        The diagonal covariance, each entry in the sensor's unit squared.
+    """
+    return np.diag([s.noise_sd**2 for s in sensors])
