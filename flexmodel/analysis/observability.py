@@ -43,6 +43,10 @@ machinery), on a cut points.  A set of several sensors loses a mode only
 where all its sensors do: on a plane, generically isolated points, found on
 the lines of the first sensor where the second's reading changes sign and
 refined by Newton on the square system; checked against the others.
+
+(Over 500 lines because it is one job, the dual of :mod:`~flexmodel.analysis.singular`:
+the readings, the servo-loop plant, the labelled system and its scans, lines and set points
+share the sensors' symbolic rows.)
 """
 
 from __future__ import annotations
