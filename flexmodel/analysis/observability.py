@@ -518,7 +518,7 @@ def unobservable_points(
     params: Parameters | None = None,
     plane: Plane | None = None,
     modes: tuple[int, ...] | None = None,
-    n_scan: int = 721,
+    n_scan: int = 1441,
 ) -> list[UnobservablePoint]:
     """Every configuration of a cut where a mode is unobservable from the sensor set.
 
