@@ -28,6 +28,8 @@ GENERATED_FULL = (
     "M_lin_full",
     "compliance",
     "points",
+    "node_positions",
+    "root_moments",
     "forward_dynamics",
     "energy",
 )

@@ -5,7 +5,8 @@ into one folder:
 
 * the generated Functions of the model's module (``M_full``, ``h_full``,
   ``g_full``, ``elastic_force_full``, ``K_full``, ``M_lin_full``,
-  ``compliance``, ``points``, ``forward_dynamics``, ``energy`` and, per
+  ``compliance``, ``points``, ``node_positions``, ``root_moments``, ``forward_dynamics``,
+  ``energy`` and, per
   subsystem ``<s>``, ``M_<s>``, ``K_<s>``, ``compliance_<s>``, ``g_<s>``,
   ``e0_<s>``, ``Y_<s>``): every zero-argument factory of the module that
   returns a ``casadi.Function``, in the module's order;
