@@ -61,6 +61,7 @@ _TOP_KEYS = {
     "coordinates",
     "subsystems",
     "bryson",
+    "sensors",
 }
 #: The optional ``[bryson]`` table: the maxima of Bryson's rule of the default LQ
 #: weights, by key, with their units (a number each, > 0).
@@ -72,6 +73,8 @@ BRYSON_UNITS = {
     "u": "rad/s",
     "v": "rad/s^2",
 }
+#: The sensor kinds of a ``[sensors]`` spec (flexmodel.core.sensors checks the rest on load).
+_SENSOR_KINDS = ("coord", "rate", "strain", "torsion", "accel")
 _JOINT_KEYS = {"joint", "axis", "inertia", "servo_gain"}
 _LINK_KEYS = {
     "link",
@@ -161,6 +164,8 @@ class Description:
     sha256: str
     #: The ``[bryson]`` table, (key, value) pairs in :data:`BRYSON_UNITS` order.
     bryson: tuple[tuple[str, float], ...] = ()
+    #: ``[sensors]``: (name, spec) pairs, in the description's order (optional)
+    sensors: tuple[tuple[str, str], ...] = ()
 
     @property
     def joints(self) -> tuple[Joint, ...]:
@@ -201,6 +206,8 @@ def meaning_key(desc: Description) -> str:
     }
     if desc.bryson:  # (absent: the key of every description without it is unchanged)
         content["bryson"] = [list(kv) for kv in desc.bryson]
+    if desc.sensors:  # only when given: the keys of descriptions without sensors stay
+        content["sensors"] = [list(s) for s in desc.sensors]
     text = json.dumps(_normal(content), sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -330,6 +337,7 @@ class _Parser:
         subs = self.parse_subsystems(data.get("subsystems", {}), chain)
         bryson = self.parse_bryson(data.get("bryson", {}))
         self.check_generated_names(chain, redefs)
+        sensors = self.parse_sensors(data.get("sensors", {}))
         return Description(
             name=name,
             title=title,
@@ -341,6 +349,7 @@ class _Parser:
             source=text,
             sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
             bryson=bryson,
+            sensors=sensors,
         )
 
     def parse_bryson(self, table: Any) -> tuple[tuple[str, float], ...]:
@@ -362,6 +371,21 @@ class _Parser:
                     f"[bryson] {key} must be a positive finite number [{unit}], got {value!r}"
                 )
             out.append((key, float(value)))
+        return tuple(out)
+
+    def parse_sensors(self, table: Any) -> tuple[tuple[str, str], ...]:
+        """``[sensors]``: ``NAME = "KIND:TARGET[:AXIS][@NOISE_SD]"`` (docs/robots.md)."""
+        if not isinstance(table, dict):
+            raise self.fail('[sensors] must be a table of NAME = "KIND:TARGET[:AXIS]"')
+        out = []
+        for name, spec in table.items():
+            self.ident(name, "[sensors] name")
+            if not isinstance(spec, str) or spec.split(":")[0].strip().lower() not in _SENSOR_KINDS:
+                raise self.fail(
+                    f"[sensors] {name} must be a spec string KIND:TARGET[:AXIS][@NOISE_SD] with "
+                    f"KIND one of {', '.join(_SENSOR_KINDS)}, got {spec!r}"
+                )
+            out.append((name, spec.strip()))
         return tuple(out)
 
     def parse_parameters(self, table: Any) -> None:

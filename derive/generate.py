@@ -128,6 +128,8 @@ def metadata(model: ChainModel, blocks: list[Block], uncoupled: list[int]) -> di
         "notes": tuple(model.notes),
         # (only when the description has a [bryson] table: the others' METADATA unchanged)
         **({"bryson": dict(desc.bryson)} if desc.bryson else {}),
+        # the description's named sensors (only when it has some: other modules unchanged)
+        **({"sensors": dict(desc.sensors)} if desc.sensors else {}),
     }
 
 
@@ -288,6 +290,21 @@ def specs(model: ChainModel, say: Callable[[str], None]) -> tuple[list[emit.Func
             "Rigid (e = 0) base-frame positions of the nodes and, last, of the chain's end [m].",
             (inp_th, inp_p),
             (("r", model.rigid_points),),
+        ),
+        emit.FunctionSpec(
+            "node_positions",
+            "Base-frame positions of the nodes (columns, chain order: each link's nodes root "
+            "to tip), with the elastic deflection [m].",
+            (inp_q, inp_p),
+            (("r", model.node_positions),),
+        ),
+        emit.FunctionSpec(
+            "root_moments",
+            "Moments at every link's root per unit elastic coordinate force [N m/N]: three rows "
+            "per link in chain order (x-bending = ey . M, y-bending = -ex . M, torsion = t . M "
+            "of the loads beyond the root); the moments of a deflection e are W K e.",
+            (inp_th, inp_p),
+            (("W", model.W_table),),
         ),
     ]
     for b in blocks:

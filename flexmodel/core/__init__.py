@@ -49,6 +49,17 @@ from flexmodel.core.plane import (
 from flexmodel.core.progress import (
     Progress,
 )
+from flexmodel.core.sensors import (
+    DEFAULT_NOISE_SD,
+    KINDS,
+    Sensor,
+    named_sensors,
+    noise_covariance,
+    output_matrices,
+    parse_sensor,
+    parse_sensors,
+    sensor_rows,
+)
 from flexmodel.core.util import (
     cache_dir,
     jsonable,
@@ -63,6 +74,15 @@ from flexmodel.core.validation import (
 )
 
 __all__ = [
+    "Sensor",
+    "KINDS",
+    "DEFAULT_NOISE_SD",
+    "parse_sensor",
+    "named_sensors",
+    "noise_covariance",
+    "parse_sensors",
+    "output_matrices",
+    "sensor_rows",
     "FlexmodelError",
     "ParameterError",
     "ConfigurationError",
