@@ -1,6 +1,7 @@
 """Studies over many parameter sets.
 
-Sweeps on Dask with warm-started lines, and the clear-workspace design of parameters.
+Sweeps on Dask with warm-started lines, the clear-workspace design of parameters, and
+the identification of parameters from measured frequencies (with its experiment design).
 
 May import every layer below the face.
 """
@@ -11,6 +12,22 @@ from flexmodel.studies.clearance import (
     clearances,
     design_clearance,
     parse_bounds,
+)
+from flexmodel.studies.design import DesignChoice, design, parse_candidates
+from flexmodel.studies.identification import (
+    Identifiability,
+    IdentifyResult,
+    Prediction,
+    Prior,
+    identifiability,
+    identify,
+    predict,
+)
+from flexmodel.studies.measurements import (
+    DEFAULT_RELATIVE_SIGMA,
+    Measurement,
+    measurements_csv,
+    read_measurements,
 )
 from flexmodel.studies.sweeps import (
     SweepResult,
@@ -31,4 +48,18 @@ __all__ = [
     "clearances",
     "design_clearance",
     "parse_bounds",
+    "identify",
+    "identifiability",
+    "predict",
+    "Prior",
+    "Prediction",
+    "Identifiability",
+    "IdentifyResult",
+    "design",
+    "parse_candidates",
+    "DesignChoice",
+    "Measurement",
+    "read_measurements",
+    "measurements_csv",
+    "DEFAULT_RELATIVE_SIGMA",
 ]

@@ -1,4 +1,4 @@
-"""Measured vibration frequencies: the tidy CSV of :func:`flexmodel.studies.identify.identify`.
+"""Measured vibration frequencies: the tidy CSV of :func:`flexmodel.studies.identify`.
 
 One row per measured mode::
 
