@@ -14,12 +14,11 @@ from flexmodel.studies.clearance import (
     parse_bounds,
 )
 from flexmodel.studies.design import DesignChoice, design, parse_candidates
+from flexmodel.studies.identifiability import Identifiability, identifiability
 from flexmodel.studies.identification import (
-    Identifiability,
     IdentifyResult,
     Prediction,
     Prior,
-    identifiability,
     identify,
     predict,
 )

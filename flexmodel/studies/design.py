@@ -38,7 +38,8 @@ from flexmodel.core.errors import ConfigurationError
 from flexmodel.core.model import Model
 from flexmodel.core.params import Parameters
 from flexmodel.core.validation import check_integer
-from flexmodel.studies.identification import Prior, identifiability, predict
+from flexmodel.studies.identifiability import identifiability
+from flexmodel.studies.identification import Prior, predict
 from flexmodel.studies.measurements import (
     DEFAULT_RELATIVE_SIGMA,
     KINDS,
@@ -163,7 +164,9 @@ def parse_candidates(
                 f"{model.name} ({', '.join(model.configuration)}), subsystem, kind or mode"
             )
     if subs is None:
-        subs = [s for s in model.subsystem_names if set(model.subsystem(s).configuration) <= set(grid)]
+        subs = [
+            s for s in model.subsystem_names if set(model.subsystem(s).configuration) <= set(grid)
+        ]
         if not subs:
             raise ConfigurationError(
                 "candidate grid: no subsystem's configuration is given ("
@@ -183,10 +186,10 @@ def parse_candidates(
             )
         m = len(sub.coordinates) - sub.n_joints
         ms = list(range(1, m + 1)) if modes is None else modes
-        for k in ms:
-            if not 1 <= k <= m:
+        for mode in ms:
+            if not 1 <= mode <= m:
                 raise ConfigurationError(
-                    f"candidate grid: mode {k} does not exist: the {s} subsystem has modes 1 to {m}"
+                    f"candidate grid: mode {mode} does not exist: the {s} subsystem has modes 1 to {m}"
                 )
         for vals in itertools.product(*(grid[j] for j in sub.configuration)):
             cfg = {j: math.radians(v) for j, v in zip(sub.configuration, vals)}

@@ -19,7 +19,8 @@ when another model mode of that kind lies within :data:`AMBIGUITY_SIGMAS`
 standard deviations of the measured frequency.
 
 Uncertainty and identifiability come from the singular values ``s`` of the
-scaled Jacobian at the optimum (:func:`identifiability`): the covariance of
+scaled Jacobian at the optimum
+(:func:`flexmodel.studies.identifiability.identifiability`): the covariance of
 ``ln p`` is ``V diag(1/s^2) V^T`` (times the residual variance when no row
 gives its sigma), and a right singular vector with ``s < NULL_RTOL s_max`` or
 a standard deviation of ``ln p`` above :data:`MAX_LOG_STD` along it is a null
@@ -39,33 +40,27 @@ from flexmodel.analysis.sensitivity import frequency_sensitivities
 from flexmodel.core.errors import ConfigurationError, NumericalError, ParameterError
 from flexmodel.core.model import Model
 from flexmodel.core.params import Parameters
+from flexmodel.studies.identifiability import NULL_RTOL, identifiability
 from flexmodel.studies.measurements import Measurement
 
 __all__ = [
     "AMBIGUITY_SIGMAS",
-    "NULL_RTOL",
-    "MAX_LOG_STD",
     "Prior",
     "Prediction",
-    "Identifiability",
     "IdentifyResult",
     "predict",
-    "identifiability",
     "identify",
 ]
 
 #: A mode assignment is ambiguous when another model mode lies within this many sigma.
 AMBIGUITY_SIGMAS = 3.0
 
-#: A singular value below this fraction of the largest one is a null direction [-].
-NULL_RTOL = 1e-7
-
-#: A direction whose standard deviation of ``ln p`` exceeds this is not determined [-].
-MAX_LOG_STD = 1.0
-
 #: Iteration limit and step tolerance (in ``ln p``) of the Gauss-Newton iteration.
 MAX_ITERATIONS = 100
 STEP_TOL = 1e-11
+
+#: Converged when a full Gauss-Newton step would lower the cost by less than this (relative).
+DECREASE_TOL = 1e-16
 
 
 @dataclass(frozen=True)
@@ -155,98 +150,6 @@ def predict(
             others = np.delete(w, r.mode - 1)
             amb[i] = bool(np.any(np.abs(others - r.omega) <= AMBIGUITY_SIGMAS * r.sigma))
     return Prediction(omega, dlog * pv, amb)
-
-
-@dataclass(frozen=True)
-class Identifiability:
-    """The singular values of a scaled Jacobian and what they leave undetermined.
-
-    Parameters
-    ----------
-    singular_values : ndarray
-        Descending [-].
-    covariance : ndarray (k, k)
-        Covariance of ``ln p`` over the determined directions [-].
-    null_directions : list of dict
-        Each ``{name: coefficient}`` of ``d ln p`` (largest magnitude 1, positive), the
-        names with a coefficient above 1e-6 in magnitude.
-    undetermined : ndarray of bool (k,)
-        The parameters that take part in a null direction.
-    """
-
-    singular_values: np.ndarray
-    covariance: np.ndarray
-    null_directions: list[dict[str, float]]
-    undetermined: np.ndarray
-
-    @property
-    def identifiable(self) -> bool:
-        """Whether no direction is undetermined."""
-        return not self.null_directions
-
-
-def identifiability(J: np.ndarray, names: Sequence[str], scale: float = 1.0) -> Identifiability:
-    """Singular values, covariance and null directions of ``J = d r / d ln p``.
-
-    Parameters
-    ----------
-    J : ndarray (n, k)
-        The Jacobian of the normalised residuals with respect to ``ln p`` [-].
-    names : sequence of str
-        The parameters (columns).
-    scale : float, optional
-        The residual variance the covariance is multiplied by [-].
-
-    Returns
-    -------
-    Identifiability
-        The singular values, the covariance of ``ln p`` and the null directions.
-    """
-    k = len(names)
-    _, s, Vt = np.linalg.svd(J, full_matrices=True)
-    s_all = np.zeros(k)
-    s_all[: len(s)] = s
-    smax = s_all[0] if k else 0.0
-    with np.errstate(divide="ignore"):
-        log_std = math.sqrt(scale) / s_all
-    null = (s_all <= NULL_RTOL * smax) | (log_std > MAX_LOG_STD)
-    keep = ~null
-    V = Vt.T
-    cov = (V[:, keep] / s_all[keep] ** 2) @ V[:, keep].T * scale
-    dirs: list[dict[str, float]] = []
-    undetermined = np.zeros(k, bool)
-    for v in _echelon(V[:, null].T):
-        v = v / v[np.argmax(np.abs(v))]
-        part = np.abs(v) > 1e-6
-        undetermined |= part
-        dirs.append({names[i]: float(v[i]) for i in np.flatnonzero(part)})
-    return Identifiability(s_all, cov, dirs, undetermined)
-
-
-def _echelon(N: np.ndarray) -> list[np.ndarray]:
-    """A basis of the row space of ``N`` in reduced row echelon form (sparse, readable).
-
-    A null space of dimension two (every mass and stiffness scaled together, and a
-    parameter no frequency depends on) is then reported as those two directions,
-    not as two arbitrary mixtures of them.
-    """
-    A = np.array(N, float)
-    rows, cols = A.shape
-    r = 0
-    for c in range(cols):
-        if r == rows:
-            break
-        piv = r + int(np.argmax(np.abs(A[r:, c])))
-        if abs(A[piv, c]) < 1e-8:
-            continue
-        A[[r, piv]] = A[[piv, r]]
-        A[r] /= A[r, c]
-        for i in range(rows):
-            if i != r:
-                A[i] -= A[i, c] * A[r]
-        r += 1
-    A[np.abs(A) < 1e-9] = 0.0
-    return [A[i] for i in range(r)]
 
 
 @dataclass(frozen=True)
@@ -437,6 +340,11 @@ def identify(
         U, s, Vt = np.linalg.svd(J, full_matrices=False)
         keep = s > NULL_RTOL * s[0] if s.size and s[0] > 0 else np.zeros(s.size, bool)
         g = U.T @ r
+        # the Gauss-Newton model's decrease of the full step: negligible at the optimum
+        gain = 0.5 * float(np.sum(np.where(keep, g, 0.0) ** 2))
+        if gain <= DECREASE_TOL * max(cost, 1.0):
+            converged = True
+            break
         accepted = False
         for _ in range(40):
             d = np.where(keep, s / (s**2 + lam * s[0] ** 2 + 1e-300), 0.0)
@@ -456,8 +364,11 @@ def identify(
                 lam = lam / 4 if lam > 1e-9 else 0.0
                 break
             lam = max(4 * lam, 1e-6)
-        if not accepted or (step.size and np.max(np.abs(step)) < STEP_TOL):
-            converged = accepted or _stationary(J, r, keep)
+        if not accepted:
+            converged = _stationary(J, r)
+            break
+        if step.size and np.max(np.abs(step)) < STEP_TOL:
+            converged = True
             break
     if not converged:
         raise NumericalError(
@@ -467,10 +378,10 @@ def identify(
     return _result(model, measurements, vary, x, r, J, pred, cur, cost, it, priors)
 
 
-def _stationary(J: np.ndarray, r: np.ndarray, keep: np.ndarray) -> bool:
+def _stationary(J: np.ndarray, r: np.ndarray) -> bool:
     """Whether the gradient is negligible: no damped step decreases the cost any more."""
     g = J.T @ r
-    scale = np.linalg.norm(J, ord=2) * max(np.linalg.norm(r), 1.0)
+    scale = float(np.linalg.norm(J, ord=2)) * max(float(np.linalg.norm(r)), 1.0)
     return bool(np.linalg.norm(g) <= 1e-8 * scale)
 
 

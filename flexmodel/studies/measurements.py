@@ -107,9 +107,7 @@ class Measurement:
         """
         out: dict[str, object] = {"subsystem": self.subsystem}
         out.update({f"{j}_deg": math.degrees(v) for j, v in self.config.items()})
-        out.update(
-            kind=self.kind, mode=self.mode, omega_rad_s=self.omega, sigma_rad_s=self.sigma
-        )
+        out.update(kind=self.kind, mode=self.mode, omega_rad_s=self.omega, sigma_rad_s=self.sigma)
         return out
 
 
@@ -117,7 +115,9 @@ def _number(text: str, what: str, unit: str, where: str) -> float:
     try:
         x = float(text)
     except ValueError:
-        raise ConfigurationError(f"{where}: {what} must be a number [{unit}], got {text!r}") from None
+        raise ConfigurationError(
+            f"{where}: {what} must be a number [{unit}], got {text!r}"
+        ) from None
     if not math.isfinite(x):
         raise ConfigurationError(f"{where}: {what} must be finite [{unit}], got {text!r}")
     return x

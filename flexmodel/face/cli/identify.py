@@ -215,7 +215,9 @@ def _figure(model: Model, res: Any) -> Any:
         )
         ax.plot(i, r["model_rad_s"], "x", color="k", ms=6)
     ax.set_xticks(range(len(labels)), labels, rotation=70, fontsize=6)
-    ax.set(ylabel="frequency [rad/s]", title=f"{model.name}: measured (o, clamped/free) and fitted (x)")
+    ax.set(
+        ylabel="frequency [rad/s]", title=f"{model.name}: measured (o, clamped/free) and fitted (x)"
+    )
     return fig
 
 
