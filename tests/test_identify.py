@@ -328,3 +328,31 @@ def test_a_fit_that_does_not_converge_is_a_numerical_failure(tmp_path, capsys, m
     f.write_text(measurements_csv(rows, MODEL))
     assert main(["identify", "--measured", str(f), "--vary", "EI2,m3"]) == 3
     assert "numerical failure" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_nonlinear_free_decay_is_identified_back():
+    """Frequencies of the full nonlinear model's free decay (matrix pencil), not the linear model's."""
+    from flexmodel.dynamics import matrix_pencil, simulate_nonlinear
+
+    nominal = MODEL.params(g=0.0)
+    truth = nominal.with_values({"EI2": 46.0, "EI3": 12.0, "m3": 0.34})
+    rows, dt = [], 4e-3
+    for deg in ((-63.0, 117.0), (151.0, -32.0)):
+        th = {"theta2": math.radians(deg[0]), "theta3": math.radians(deg[1])}
+        sm_run = simulate_nonlinear(
+            MODEL, 3.0, dt, params=truth,
+            initial={**th, "w2": 1e-6, "w3": -2e-6, "v2": 1e-6, "v3": -1e-6},
+            modes={j: "free" for j in MODEL.joints}, rtol=1e-12, atol=1e-18, progress=False,
+        )  # fmt: skip
+        for sub, coord in (("horizontal", "w3"), ("vertical", "v3")):
+            w, _ = matrix_pencil(sm_run.coordinate(coord), dt, 2)
+            cfg = {j: th[j] for j in MODEL.subsystem(sub).configuration}
+            rows += [
+                Measurement(sub, cfg, "free", k + 1, float(x), 0.005 * x) for k, x in enumerate(w)
+            ]
+    res = identify(MODEL, rows, ("EI2", "EI3", "m3"), params=nominal)
+    assert res.identifiable
+    # the pencil reads the decay to a few 1e-6 (relative): the parameters follow to 1e-4
+    for n in ("EI2", "EI3", "m3"):
+        assert abs(res.estimates[n] / getattr(truth, n) - 1) < 1e-4, (n, res.estimates[n])
