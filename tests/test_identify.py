@@ -356,3 +356,52 @@ def test_nonlinear_free_decay_is_identified_back():
     # the pencil reads the decay to a few 1e-6 (relative): the parameters follow to 1e-4
     for n in ("EI2", "EI3", "m3"):
         assert abs(res.estimates[n] / getattr(truth, n) - 1) < 1e-4, (n, res.estimates[n])
+
+
+@pytest.mark.slow
+def test_every_identify_option_changes_the_answer_or_is_refused(tmp_path, capsys):
+    """As tests/test_cli_inputs.py does for the other commands: no option is parsed and ignored."""
+    from test_cli_inputs import _answer, _options
+
+    rng = np.random.default_rng(21)
+    rows = _measure(_truth(rng, ("EI2", "m3")), rng, 1, noise=1.0)
+    f = tmp_path / "m.csv"
+    f.write_text(measurements_csv(rows, MODEL, sigma=False))
+    grid = "theta2=0:90:45,theta3=0:90:45"
+    fit = ["identify", "--measured", str(f), "--vary", "EI2,m3", "--json"]
+    des = [
+        "identify",
+        "--design",
+        "--vary",
+        "EI2,m3",
+        "--candidates",
+        grid,
+        "--count",
+        "3",
+        "--json",
+    ]
+    plan = tmp_path / "plan.csv"
+    variants = {
+        "--measured": (fit, [*fit[:2], str(tmp_path / "none.csv"), *fit[3:]]),
+        "--vary": (fit, ["identify", "--measured", str(f), "--vary", "EI2", "--json"]),
+        "--start": (fit, [*fit, "--start", "EI2=30"]),
+        "--prior": (fit, [*fit, "--prior", "m3=0.2:0.001"]),
+        "--sigma-rel": (fit, [*fit, "--sigma-rel", "0.02"]),
+        "--plot": (fit, [*fit, "--plot", str(tmp_path / "fit.png")]),
+        "--set": (fit, [*fit, "--set", "EI3=20"]),
+        "--model": (fit, [*fit, "--model", "arm3"]),
+        "--design": (fit, [*fit, "--design"]),
+        "--candidates": (des, [*des[:5], "theta2=0:90:30,theta3=0:90:30", *des[6:]]),
+        "--count": (des, [*des[:7], "4", "--json"]),
+        "--out": (des, [*des, "--out", str(plan)]),
+    }
+    assert set(variants) | {"--json"} == _options("identify")
+    refs = {}
+    for argv in (fit, des):
+        code, refs[id(argv)] = _answer(capsys, argv)
+        assert code == 0, argv
+    for option, (ref_argv, argv) in variants.items():
+        ref = refs[id(ref_argv)]
+        code, out = _answer(capsys, argv)
+        assert code == 2 or (code == 0 and json.loads(out) != json.loads(ref)), option
+    assert (tmp_path / "fit.png").stat().st_size > 0 and plan.is_file()
