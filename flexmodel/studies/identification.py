@@ -59,6 +59,9 @@ AMBIGUITY_SIGMAS = 3.0
 MAX_ITERATIONS = 100
 STEP_TOL = 1e-11
 
+#: A note says so when the reduced chi-square of the given sigmas exceeds this [-].
+CHI2_WARN = 9.0
+
 #: Converged when a full Gauss-Newton step would lower the cost by less than this (relative).
 DECREASE_TOL = 1e-16
 
@@ -354,7 +357,7 @@ def identify(
                 step /= big
             try:
                 r2, J2, pred2, cur2 = _residuals(model, measurements, base, vary, x + step, priors)
-            except ParameterError:  # out of the parameters' allowed range: damp
+            except (ParameterError, ConfigurationError):  # out of range, or modes coincide: damp
                 lam = max(4 * lam, 1e-6)
                 continue
             cost2 = 0.5 * float(r2 @ r2)
@@ -400,10 +403,10 @@ def _result(
 ) -> IdentifyResult:
     n, k = len(rows), len(vary)
     scale = 1.0
-    if not any(row.sigma_given for row in rows):
-        dof = n + len(priors) - k
-        if dof > 0:
-            scale = 2 * cost / dof
+    given = any(row.sigma_given for row in rows)
+    dof = n + len(priors) - k
+    if not given and dof > 0:
+        scale = 2 * cost / dof
     ident = identifiability(J, vary, scale)
     pv = np.exp(x)
     log_std = np.sqrt(np.clip(np.diag(ident.covariance), 0, None))
@@ -428,6 +431,11 @@ def _result(
         notes.append(
             f"the data cannot determine {comb}: the estimates along it are the start's"
             + (" and the priors'" if priors else "")
+        )
+    if given and dof > 0 and 2 * cost / dof > CHI2_WARN:
+        notes.append(
+            f"the residuals are {math.sqrt(2 * cost / dof):.3g} times the sigmas (rms): the "
+            "sigmas are too small, a mode is assigned wrongly, or the model lacks something"
         )
     amb = [row.line or i + 1 for i, row in enumerate(rows) if pred.ambiguous[i]]
     if amb:
