@@ -84,15 +84,16 @@ print(
     f"   largest correlation: {vary[i]}-{vary[j]} {c[i, j]:+.2f}; identifiable: {noisy.identifiable}"
 )
 
-print("\n3. how far the singular lines of the identified model move (mode 1, theta3* at theta2)")
+print(
+    "\n3. how far the singular lines move: A's mode-1 line and B's mode-2 line (theta3* at theta2)"
+)
 h = model.subsystem("horizontal")
-for point, (a, b) in paper.POINTS.items():
+for point, mode in (("A", 1), ("B", 2)):  # A is near a mode-1 line, B near a mode-2 line
+    a, b = paper.POINTS[point]
     at = (math.radians(a), math.radians(b))
-    b0 = line_sensitivity(h, at, 1, nominal)["b"]
-    bt = line_sensitivity(h, at, 1, truth)["b"]
-    bi = line_sensitivity(h, at, 1, noisy.params)["b"]
-    print(f"   {point} ({a:g}, {b:g}): nominal {math.degrees(b0):8.3f} deg, truth "
-          f"{math.degrees(bt):8.3f}, identified {math.degrees(bi):8.3f} (moved "
+    b0, bt, bi = (line_sensitivity(h, at, mode, p)["b"] for p in (nominal, truth, noisy.params))
+    print(f"   {point} ({a:g}, {b:g}), mode {mode}: nominal {math.degrees(b0):7.3f} deg, truth "
+          f"{math.degrees(bt):7.3f}, identified {math.degrees(bi):7.3f} (moved "
           f"{math.degrees(bi - b0):+.3f} deg; off the truth by {math.degrees(bi - bt):+.3f})")  # fmt: skip
 
 print("\n4. every mass and every stiffness scaled by 1.2: frequencies alone cannot tell")
