@@ -219,6 +219,17 @@ def test_grid_candidates_and_the_design_command(tmp_path, capsys):
     js = json.loads(capsys.readouterr().out)
     assert js["identifiable"] and len(js["rows"]) == 3 and set(js["std"]) == {"EI2", "m3"}
     assert len(read_measurements(out, MODEL)) == 3  # the plan is a measurement template
+    cands = tmp_path / "cands.csv"
+    cands.write_text(
+        "# candidates\nsubsystem,theta2_deg,theta3_deg,kind,mode\n"
+        "horizontal,0,0,free,1\nhorizontal,30,60,clamped,2\nvertical,,45,free,3\n"
+    )
+    with pytest.raises(ConfigurationError, match="line 5: mode 3 does not exist"):
+        parse_candidates(str(cands), MODEL)
+    cands.write_text(cands.read_text().replace("free,3", "free,2"))
+    assert [(c.subsystem, c.kind, c.mode) for c in parse_candidates(str(cands), MODEL)] == [
+        ("horizontal", "free", 1), ("horizontal", "clamped", 2), ("vertical", "free", 2),
+    ]  # fmt: skip
 
 
 def test_ambiguous_assignment_is_flagged():
