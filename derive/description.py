@@ -42,6 +42,20 @@ __all__ = [
 #: derives in seconds; far larger models would take hours and gigabytes).
 MAX_SEGMENTS = 200
 MAX_COORDINATES = 400
+#: The derivation's measured cost, for the messages that refuse a model too large:
+#: a 40-segment single link (81 coordinates) derived in 43 s on a 2-core machine
+#: (docs/scaling.md), and the time grows about as the cube of the coordinate count.
+_DERIVE_S_AT, _DERIVE_S = 81, 43.0
+
+
+def derive_time_text(n_coordinates: int) -> str:
+    """The rough time a derivation of ``n_coordinates`` would take, in words."""
+    t = _DERIVE_S * (n_coordinates / _DERIVE_S_AT) ** 3
+    for unit, s in (("days", 86400.0), ("hours", 3600.0), ("minutes", 60.0)):
+        if t >= 2 * s:
+            return f"about {t / s:.3g} {unit}"
+    return f"about {t:.2g} s"
+
 
 #: What each required top-level key holds (for the message when it is missing).
 _REQUIRED = {
@@ -331,7 +345,9 @@ class _Parser:
             raise self.fail(
                 f"the chain has {n_coordinates} coordinates; flexmodel derives models of at "
                 f"most {MAX_COORDINATES} (its dense {n_coordinates} x {n_coordinates} inertia "
-                f"matrix would have {n_coordinates**2} symbolic entries): use fewer segments"
+                f"matrix would have {n_coordinates**2} symbolic entries, and its derivation "
+                f"would take {derive_time_text(n_coordinates)} on a 2-core machine): use fewer "
+                "segments"
             )
         redefs = self.parse_redefinitions(data.get("coordinates", {}))
         subs = self.parse_subsystems(data.get("subsystems", {}), chain)
@@ -517,8 +533,9 @@ class _Parser:
         if segments > MAX_SEGMENTS:
             raise self.fail(
                 f"{what}: segments = {segments} would give the link {2 * segments} coordinates "
-                f"(an inertia matrix of at least {(2 * segments) ** 2} symbolic entries, far "
-                f"beyond what derives in reasonable time and memory); at most {MAX_SEGMENTS}"
+                f"(an inertia matrix of at least {(2 * segments) ** 2} symbolic entries; its "
+                f"derivation would take {derive_time_text(2 * segments + 1)} on a 2-core "
+                f"machine, growing as the cube of the size); at most {MAX_SEGMENTS}"
             )
         if segments > 1 and rho is None:
             raise self.fail(f"{what}: segments = {segments} needs mass_per_length [kg/m]")

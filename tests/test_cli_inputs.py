@@ -108,7 +108,8 @@ BAD = [
     (["modes", "--model", "latin.toml"], r"must be UTF-8 text; byte 0xe9 at line 2", 2),
     (["derive", "empty.toml", "--out", "d"], r"chain must be a non-empty array", 2),
     (["derive", "fixnone.toml", "--out", "d"], r"chain element 2 \(fixed rotation about y\): the key angle_deg is missing", 2),
-    (["derive", "huge.toml", "--out", "d"], r"segments = 100000 would give the link 200000 coordinates", 2),
+    (["derive", "huge.toml", "--out", "d"], r"segments = 100000 would give the link 200000 coordinates .* derivation would take "
+     r"about [0-9.e+]+ days", 2),
     (["step", *A, "--plot", "x.xyz"], r"--plot 'x.xyz': unknown figure format 'xyz'; Matplotlib writes .*png", 2),
     (["step", *A, "--plot", "/proc/x.png"], r"--plot '/proc/x.png': folder '/proc' is not writable", 2),
     ([*SIM, "--plot", "/proc/x.png"], r"--plot '/proc/x.png': folder", 2),

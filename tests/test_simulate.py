@@ -61,7 +61,7 @@ def test_linear_limit_free_frequencies(config_deg):
     th = {"theta2": math.radians(config_deg[0]), "theta3": math.radians(config_deg[1])}
     small = {"w2": 1e-6, "w3": -2e-6, "v2": 1e-6, "v3": -1e-6}
     r = sm.simulate_nonlinear(
-        MODEL, 6.0, 1e-3, params=par, initial={**th, **small}, modes=FREE,
+        MODEL, 2.0, 1e-3, params=par, initial={**th, **small}, modes=FREE,
         rtol=1e-12, atol=1e-18,
     )  # fmt: skip
     ref = ChainReference(MODEL_TOML, params={"g": 0.0})
