@@ -20,6 +20,7 @@ adds its commands' options next to their handlers (``register``):
   :mod:`~flexmodel.face.cli.vsmfc` -- the command of that name;
 * :mod:`~flexmodel.face.cli.studies` -- ``sweep``, ``design``;
 * :mod:`~flexmodel.face.cli.outputs` -- ``reproduce``, ``figures``, ``export``, ``bench``;
+* :mod:`~flexmodel.face.cli.explore` -- ``explore`` (the browser explorer);
 
 and :mod:`~flexmodel.face.cli.common` holds the shared options, the parsing of
 option values and the one output path (JSON or text).  The commands parse,
@@ -38,6 +39,7 @@ from flexmodel.core.loading import load_model, shipped_models
 from flexmodel.core.model import Model
 from flexmodel.face.cli import (
     common,
+    explore,
     info,
     loop,
     outputs,
@@ -51,6 +53,7 @@ from flexmodel.face.cli import (
 __all__ = ["main", "build_parser", "COMMANDS", "MODEL_FREE"]
 
 _GROUPS: tuple[ModuleType, ...] = (info, singular, loop, shaper, simulate, vsmfc, studies, outputs)
+_GROUPS = (*_GROUPS, explore)
 
 #: The commands, in the order of ``flexmodel --help`` and of argparse's
 #: "invalid choice" message.
@@ -58,6 +61,7 @@ COMMANDS = (
     "modes", "singular", "lines", "subspace", "crossings", "models", "derive", "bench",
     "reproduce", "poles", "step", "shaper", "simulate", "sensitivity", "export", "sweep",
     "design", "vsmfc", "figures",
+    "explore",
 )  # fmt: skip
 
 #: The commands that need no model (``main`` loads none for them).
