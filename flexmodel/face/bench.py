@@ -195,6 +195,47 @@ def simulation_bench(model: Model, duration: float = 10.0, dt: float = 1e-3) -> 
     }  # fmt: skip
 
 
+def explore_bench(model: Model, repeats: int = 5) -> dict[str, Any]:
+    """The explorer's own update paths (``flexmodel.face.explore``), timed as a slider moves.
+
+    A configuration slider set (its callback: numbers, marker, arm, shapes, step) and the
+    numbers alone; a parameter slider set (lines re-traced warm from the previous ones,
+    the map redrawn, then the configuration's update) and the lines and map alone.
+    Medians of ``repeats`` changes [s]; ``None`` without the explore extra.
+    """
+    try:
+        from flexmodel.face.explore.panel_app import Explorer
+        from flexmodel.face.explore.state import ExploreState
+    except Exception as exc:  # noqa: BLE001 - the explore extra (Panel) is absent
+        return {"skipped": f"no explore extra ({exc})"}
+    st = ExploreState(model, paper.SUBSYSTEM, {"theta2": -10.0, "theta3": 41.0})
+    ex = Explorer(st)
+    a, b = ex.w_angles["theta2"], ex.w_params["GJ2"]
+    t_slider, t_numbers, t_param, t_lines, warm = [], [], [], [], 0
+    for i in range(repeats):
+        t0 = time.perf_counter()
+        a.value = -10.0 + 0.5 * (i + 1)  # the slider's callback: the whole configuration update
+        t_slider.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        ex.update_numbers()
+        t_numbers.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        b.value = 32.17 * (1.0 + 0.01 * (i + 1))  # the callback: lines, map, configuration
+        t_param.append(time.perf_counter() - t0)
+        warm += int(ex.warm)
+        b.value = 32.17 * (1.0 + 0.01 * (i + 1.5))
+        t0 = time.perf_counter()
+        ex.update_lines()
+        t_lines.append(time.perf_counter() - t0)
+    med = lambda x: float(np.median(x))  # noqa: E731
+    return {
+        "configuration_change_s": med(t_slider), "numbers_s": med(t_numbers),
+        "target_configuration_s": 0.1, "parameter_change_s": med(t_param),
+        "lines_and_map_s": med(t_lines), "target_parameter_s": 0.3,
+        "warm_starts": warm, "changes": repeats, "law": ex.state.law,
+    }  # fmt: skip
+
+
 def _subprocess_time(code: str, env: dict[str, str]) -> float:
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-c", code], check=True, env=env, capture_output=True)
@@ -313,6 +354,7 @@ def run(repeats: int = 5, quick: bool = False) -> dict[str, Any]:
         "points": int(sum(len(ln.a) for ln in lines)),
     }
     res["simulation"] = simulation_bench(model, duration=2.0 if quick else 10.0)
+    res["explore"] = explore_bench(model, 3 if quick else repeats)
     env = dict(os.environ)
     with tempfile.TemporaryDirectory() as tmp:
         env["FLEXMODEL_CACHE"] = tmp
@@ -336,6 +378,12 @@ def run(repeats: int = 5, quick: bool = False) -> dict[str, Any]:
         "import": res["import_flexmodel_s"] < 1,
         "simulation_10s_under_2s": res["simulation"]["flexmodel_s"] < 2.0
         if res["simulation"]["simulated_s"] == 10.0
+        else None,
+        "explore_numbers": res["explore"]["numbers_s"] < 0.1
+        if "numbers_s" in res["explore"]
+        else None,
+        "explore_lines_and_map": res["explore"]["lines_and_map_s"] < 0.3
+        if "lines_and_map_s" in res["explore"]
         else None,
     }
     return res
@@ -388,6 +436,17 @@ def report(res: dict[str, Any]) -> str:
         f"flexmodel {sm['flexmodel_s']:.2f} s, solve_ivp {sm['solve_ivp_s']:.2f} s "
         f"(ratio {sm['ratio']:.1f}x; max joint difference {sm['max_joint_diff_rad']:.1e} rad)"
     )
+    ex = res.get("explore", {})
+    if "numbers_s" in ex:
+        lines.append(
+            f"explore           configuration slider {1e3 * ex['configuration_change_s']:.0f} ms "
+            f"(numbers {1e3 * ex['numbers_s']:.0f} ms, target 100 ms); parameter slider "
+            f"{1e3 * ex['parameter_change_s']:.0f} ms (lines re-traced and map "
+            f"{1e3 * ex['lines_and_map_s']:.0f} ms, target 300 ms; {ex['warm_starts']} of "
+            f"{ex['changes']} warm)"
+        )
+    elif ex:
+        lines.append(f"explore           skipped: {ex['skipped']}")
     lines.append("targets met: " + ", ".join(f"{k}={v}" for k, v in res["targets_met"].items()))
     return "\n".join(lines)
 

@@ -13,7 +13,12 @@ query (``pn.state.location.sync``).
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import ctypes.util
+import functools
 import socket
+from collections.abc import Iterator
 from typing import Any
 
 from flexmodel.core.errors import ConfigurationError, FlexmodelError
@@ -30,7 +35,7 @@ except ImportError as exc:  # pragma: no cover - the explore extra is absent
         f"the explorer needs Panel, in the 'explore' extra: pip install 'flexmodel[explore]' ({exc})"
     ) from None
 
-__all__ = ["Explorer", "app", "serve", "page", "free_port"]
+__all__ = ["Explorer", "app", "serve", "page", "free_port", "one_thread", "SliderLabels"]
 
 #: The accessible labels of the sliders: Bokeh's slider handles have a role but no
 #: name, so this sets each handle's aria-label to its slider's title (without the value).
@@ -57,6 +62,39 @@ export function render({ el }) {
   setInterval(label, 250);
 }
 """
+
+
+@functools.cache
+def _gomp() -> Any:
+    name = ctypes.util.find_library("gomp")
+    try:
+        return ctypes.CDLL(name) if name else None
+    except OSError:  # pragma: no cover - no OpenMP runtime: nothing to set
+        return None
+
+
+@contextlib.contextmanager
+def one_thread() -> Iterator[None]:
+    """Run the compiled kernels on one OpenMP thread inside the block (restored after).
+
+    An update evaluates batches of a few hundred points, where starting and
+    joining threads costs more than it saves (and, on a busy machine, much more).
+
+    Yields
+    ------
+    None
+        Inside the block the kernels' parallel regions use one thread.
+    """
+    lib = _gomp()
+    if lib is None:
+        yield
+        return
+    before = int(lib.omp_get_max_threads())
+    lib.omp_set_num_threads(1)
+    try:
+        yield
+    finally:
+        lib.omp_set_num_threads(before)
 
 
 class SliderLabels(pn.custom.JSComponent):  # type: ignore[misc]
@@ -199,7 +237,8 @@ class Explorer:
         """
         self._read()
         st = self.state
-        n = compute.numbers(st, self.lines if self.plane is not None else None)
+        with one_thread():
+            n = compute.numbers(st, self.lines if self.plane is not None else None)
         self.numbers_pane.object = views.numbers_html(n, list(st.sub.coordinates))
         if self.plane is not None:
             a, b = (st.angles_deg[j] for j in self.plane.vary)
@@ -209,6 +248,10 @@ class Explorer:
 
     def update_views(self) -> None:
         """The arm, the mode shapes and the step response at the controls' state."""
+        with one_thread():
+            self._views()
+
+    def _views(self) -> None:
         st = self.state
         arm = compute.arm_drawing(st)
         self.arm_src["links"].data = {"x": list(arm["x"]), "y": list(arm["y"])}
@@ -254,9 +297,10 @@ class Explorer:
         if self.plane is None:
             return False
         self.plane = compute.plane_of(st)
-        self.lines, self.warm = compute.trace(st, self.lines or None)
-        grid, ratio = compute.sigma_map(st)
-        labels, count = compute.subspaces(grid, self.lines)
+        with one_thread():
+            self.lines, self.warm = compute.trace(st, self.lines or None)
+            grid, ratio = compute.sigma_map(st)
+            labels, count = compute.subspaces(grid, self.lines)
         for key, data in views.map_data(grid, ratio, self.lines, labels, count).items():
             self.map_src[key].data = data
         return self.warm
