@@ -21,6 +21,8 @@ import socket
 from collections.abc import Iterator
 from typing import Any
 
+import numpy as np
+
 from flexmodel.core.errors import ConfigurationError, FlexmodelError
 from flexmodel.core.loading import load_model, shipped_models
 from flexmodel.core.model import Model
@@ -303,6 +305,10 @@ class Explorer:
             labels, count = compute.subspaces(grid, self.lines)
         for key, data in views.map_data(grid, ratio, self.lines, labels, count).items():
             self.map_src[key].data = data
+        finite = ratio[ratio > -299]
+        if finite.size:  # the colours span the map's own range (1st percentile to the top)
+            mapper = self.map_fig.select_one({"name": "mapper"})
+            mapper.update(low=float(np.percentile(finite, 1)), high=float(finite.max()))
         return self.warm
 
     def update_parameters(self) -> compute.Numbers:

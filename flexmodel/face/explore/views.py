@@ -74,7 +74,7 @@ def map_figure(names: tuple[str, str]) -> tuple[Any, dict[str, ColumnDataSource]
         "regions": ColumnDataSource({"x": [], "y": [], "text": []}),
         "marker": ColumnDataSource({"x": [0.0], "y": [0.0]}),
     }
-    mapper = LinearColorMapper(palette=Viridis256, low=-8.0, high=0.0)
+    mapper = LinearColorMapper(palette=Viridis256, low=-8.0, high=0.0, name="mapper")
     fig.image(
         image="image", x=-180, y=-180, dw=360, dh=360, color_mapper=mapper, source=src["image"]
     )  # type: ignore[call-arg]
@@ -130,19 +130,23 @@ def map_data(
             ys.append(np.degrees(b))
             colours.append(_colour(ln.mode))
             modes.append(f"mode {ln.mode}")
-    rx, ry, rt = [], [], []
+    rx: list[float] = []
+    ry: list[float] = []
+    rt: list[str] = []
     G1, G2 = np.meshgrid(grid_deg, grid_deg, indexing="xy")
     for k in range(1, count + 1):
         sel = labels == k
+        if sel.sum() < 0.002 * labels.size:  # a sliver between lines that nearly touch
+            continue
         # a point of the region nearest its centroid (regions wrap: use the grid's points)
         cx, cy = G1[sel].mean(), G2[sel].mean()
         d = (G1[sel] - cx) ** 2 + (G2[sel] - cy) ** 2
         i = int(np.argmin(d))
         rx.append(float(G1[sel][i]))
         ry.append(float(G2[sel][i]))
-        rt.append(f"S{k}")
+        rt.append(f"S{len(rt) + 1}")
     return {
-        "image": {"image": [np.clip(log_ratio, -8.0, 0.0)]},
+        "image": {"image": [log_ratio]},
         "lines": {"xs": xs, "ys": ys, "colour": colours, "mode": modes},
         "regions": {"x": rx, "y": ry, "text": rt},
     }
@@ -188,7 +192,7 @@ def shapes_figure(m: int) -> tuple[Any, dict[str, ColumnDataSource]]:
         ``shapes`` (``xs``: coordinate index, ``ys``: deflection, one row per mode).
     """
     fig = figure(
-        title="clamped mode shapes (largest deflection 1)",
+        title="clamped mode shapes, lowest 4 (largest deflection 1)",
         width=360, height=300, tools="save", name="shapes",
         x_axis_label="elastic coordinate (chain order)", y_axis_label="deflection [-]",
     )  # fmt: skip
@@ -204,6 +208,7 @@ def shapes_figure(m: int) -> tuple[Any, dict[str, ColumnDataSource]]:
 def shapes_data(shapes: np.ndarray) -> dict[str, list[Any]]:
     """The data of :func:`shapes_figure` for ``shapes`` (m_coordinates, m) [-]."""
     n, m = shapes.shape
+    m = min(m, 4)  # the lowest four modes (more are unreadable overlaid)
     x = list(range(1, n + 1))
     return {
         "xs": [x] * m,
