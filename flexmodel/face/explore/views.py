@@ -24,10 +24,12 @@ from flexmodel.face.explore.compute import Numbers
 
 __all__ = [
     "MODE_COLOURS",
+    "LINE_COLOURS",
     "map_figure",
     "map_data",
     "arm_figure",
     "shapes_figure",
+    "shapes_data",
     "step_figure",
     "sensitivity_figure",
     "numbers_html",
@@ -37,8 +39,16 @@ __all__ = [
 MODE_COLOURS = tuple(Category10_10)
 
 
+#: One colour per mode on the map (visible on the Viridis colours of the ratio).
+LINE_COLOURS = ("#ff2d95", "#ff7f0e", "#ffffff", "#00e5ff")
+
+
 def _colour(mode: int) -> str:
     return MODE_COLOURS[(mode - 1) % len(MODE_COLOURS)]
+
+
+def _line_colour(mode: int) -> str:
+    return LINE_COLOURS[(mode - 1) % len(LINE_COLOURS)]
 
 
 def map_figure(names: tuple[str, str]) -> tuple[Any, dict[str, ColumnDataSource]]:
@@ -128,7 +138,7 @@ def map_data(
         for a, b in ln.pieces():
             xs.append(np.degrees(a))
             ys.append(np.degrees(b))
-            colours.append(_colour(ln.mode))
+            colours.append(_line_colour(ln.mode))
             modes.append(f"mode {ln.mode}")
     rx: list[float] = []
     ry: list[float] = []
@@ -192,8 +202,8 @@ def shapes_figure(m: int) -> tuple[Any, dict[str, ColumnDataSource]]:
         ``shapes`` (``xs``: coordinate index, ``ys``: deflection, one row per mode).
     """
     fig = figure(
-        title="clamped mode shapes, lowest 4 (largest deflection 1)",
-        width=360, height=300, tools="save", name="shapes",
+        title="clamped mode shapes (lowest 4; largest 1)",
+        width=360, height=300, tools="save", name="shapes", y_range=Range1d(start=-1.1, end=1.1),
         x_axis_label="elastic coordinate (chain order)", y_axis_label="deflection [-]",
     )  # fmt: skip
     src = {"shapes": ColumnDataSource({"xs": [], "ys": [], "colour": [], "mode": []})}
