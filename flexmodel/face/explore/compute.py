@@ -216,7 +216,9 @@ def sigma_map(state: ExploreState, n: int = MAP_NODES) -> tuple[np.ndarray, np.n
     return g, ratio
 
 
-def subspaces(grid_deg: np.ndarray, lines: list[Line]) -> tuple[np.ndarray, int]:
+def subspaces(
+    grid_deg: np.ndarray, lines: list[Line], pieces: list[list[Any]] | None = None
+) -> tuple[np.ndarray, int]:
     """The regions of the map's grid between the lines (the controllable subspaces).
 
     The cells a line passes through are walls; the others are joined to their
@@ -228,6 +230,8 @@ def subspaces(grid_deg: np.ndarray, lines: list[Line]) -> tuple[np.ndarray, int]
         The grid's angles [deg].
     lines : list of Line
         The singular lines.
+    pieces : list, optional
+        ``Line.pieces()`` of each line, when the caller has them.
 
     Returns
     -------
@@ -242,8 +246,8 @@ def subspaces(grid_deg: np.ndarray, lines: list[Line]) -> tuple[np.ndarray, int]
     n = len(grid_deg)
     h = (grid_deg[-1] - grid_deg[0]) / (n - 1)
     wall = np.zeros((n, n), dtype=bool)
-    for ln in lines:
-        for a, b in ln.pieces():
+    for parts in pieces if pieces is not None else [ln.pieces() for ln in lines]:
+        for a, b in parts:
             ad, bd = np.degrees(a), np.degrees(b)
             arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(ad), np.diff(bd)))])
             s_ = np.append(np.arange(0.0, arc[-1], 0.5 * h), arc[-1])  # finer than a cell

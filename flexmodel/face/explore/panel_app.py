@@ -302,8 +302,9 @@ class Explorer:
         with one_thread():
             self.lines, self.warm = compute.trace(st, self.lines or None)
             grid, ratio = compute.sigma_map(st)
-            labels, count = compute.subspaces(grid, self.lines)
-        for key, data in views.map_data(grid, ratio, self.lines, labels, count).items():
+            pieces = [ln.pieces() for ln in self.lines]  # once, for the walls and the drawing
+            labels, count = compute.subspaces(grid, self.lines, pieces)
+        for key, data in views.map_data(grid, ratio, self.lines, labels, count, pieces).items():
             self.map_src[key].data = data
         finite = ratio[ratio > -299]
         if finite.size:  # the colours span the map's own range (1st percentile to the top)

@@ -112,6 +112,7 @@ def map_data(
     lines: list[Line],
     labels: np.ndarray,
     count: int,
+    pieces: list[list[Any]] | None = None,
 ) -> dict[str, dict[str, list[Any]]]:
     """The new data of the map's sources (see :func:`map_figure`).
 
@@ -127,6 +128,8 @@ def map_data(
         The regions (``compute.subspaces``).
     count : int
         Their number.
+    pieces : list, optional
+        ``Line.pieces()`` of each line, when the caller has them.
 
     Returns
     -------
@@ -134,8 +137,9 @@ def map_data(
         ``image``, ``lines`` and ``regions`` data.
     """
     xs, ys, colours, modes = [], [], [], []
-    for ln in lines:
-        for a, b in ln.pieces():
+    parts = pieces if pieces is not None else [ln.pieces() for ln in lines]
+    for ln, pcs in zip(lines, parts):
+        for a, b in pcs:
             xs.append(np.degrees(a))
             ys.append(np.degrees(b))
             colours.append(_line_colour(ln.mode))
