@@ -6,7 +6,8 @@
   closed-loop poles and damping ratios of the chosen law
   (``flexmodel.control.loop.closed_loop``, as ``flexmodel poles``) and the
   distance to the nearest singular line of each mode (to the traced polyline,
-  ``flexmodel.analysis.lines.distance_to_lines``: its chord error is below 1e-4 deg);
+  ``flexmodel.analysis.lines.distance_to_lines``: its chord error is about
+  step^2 curvature / 8, well below the 3 decimals [deg] shown);
 * :func:`trace` -- the singular lines of the plane, warm-started from the lines
   of the previous parameter set (``flexmodel.studies.warm_lines``, as the sweeps
   do) and cold (``singular_lines``) where that is not trustworthy;
