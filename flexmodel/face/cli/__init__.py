@@ -22,6 +22,7 @@ adds its commands' options next to their handlers (``register``):
 * :mod:`~flexmodel.face.cli.identify` -- ``identify``;
 * :mod:`~flexmodel.face.cli.observe` -- ``observe``;
 * :mod:`~flexmodel.face.cli.outputs` -- ``reproduce``, ``figures``, ``export``, ``bench``;
+* :mod:`~flexmodel.face.cli.explore` -- ``explore`` (the browser explorer);
 
 and :mod:`~flexmodel.face.cli.common` holds the shared options, the parsing of
 option values and the one output path (JSON or text).  The commands parse,
@@ -41,6 +42,7 @@ from flexmodel.core.loading import load_model, shipped_models
 from flexmodel.core.model import Model
 from flexmodel.face.cli import (
     common,
+    explore,
     identify,
     info,
     loop,
@@ -56,7 +58,7 @@ from flexmodel.face.cli import (
 __all__ = ["main", "build_parser", "COMMANDS", "MODEL_FREE"]
 
 _GROUPS: tuple[ModuleType, ...] = (
-    info, singular, loop, shaper, simulate, vsmfc, studies, outputs, observe, identify,
+    info, singular, loop, shaper, simulate, vsmfc, studies, outputs, observe, identify, explore,
 )  # fmt: skip
 
 #: The commands, in the order of ``flexmodel --help`` and of argparse's
@@ -65,7 +67,7 @@ COMMANDS = (
     "modes", "singular", "lines", "subspace", "crossings", "models", "derive", "bench",
     "reproduce", "poles", "step", "shaper", "simulate", "sensitivity", "export", "sweep",
     "design", "vsmfc", "figures",
-    "observe", "identify",
+    "observe", "identify", "explore",
 )  # fmt: skip
 
 #: The commands that need no model (``main`` loads none for them).
