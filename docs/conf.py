@@ -91,6 +91,7 @@ numpydoc_validation_exclude = {
     # a dict constant: numpydoc validates the builtin dict's own docstring, not the constant's
     # ``#:`` comment that autodoc renders (the other constants are numbers, strings and tuples)
     r"^flexmodel\.control\.BRYSON_MAX$",
+    r"^flexmodel\.control\.BRYSON_UNITS$",
     r"^flexmodel\.core\.DEFAULT_NOISE_SD$",
 }
 # Excluded from the validation by name while their docstrings are rewritten (none now);
