@@ -5,13 +5,32 @@ stabilisability test (:mod:`~flexmodel.control.lq`), the structured law of Eq. (
 (:mod:`~flexmodel.control.structured_law`), pole-to-mode assignment
 (:mod:`~flexmodel.control.assignment`), the closed loop and its step response
 (:mod:`~flexmodel.control.loop`), closed-loop pole maps (:mod:`~flexmodel.control.pole_maps`)
-and their sensitivities (:mod:`~flexmodel.control.sensitivity`), and the stability of a
-sampled law (:mod:`~flexmodel.control.sampled`).
+and their sensitivities (:mod:`~flexmodel.control.sensitivity`), the stability of a
+sampled law (:mod:`~flexmodel.control.sampled`), and the Kalman filter and LQG
+(:mod:`~flexmodel.control.estimation`).
 
 May import: `flexmodel.analysis`, `flexmodel.numerics`, `flexmodel.core`.
 """
 
 from flexmodel.control.assignment import ModePole, assign_modes, closed_loop_modes, mode_scores
+from flexmodel.control.estimation import (
+    STATE_PSD,
+    TORQUE_PSD,
+    KalmanResult,
+    LQGResult,
+    NotDetectableError,
+    ScheduledFilter,
+    discrete_filter,
+    error_covariance,
+    kalman,
+    lqg,
+    lqg_closed_loop,
+    measurement_psd,
+    modal_observability,
+    mode_error_variance,
+    process_noise,
+    scheduled_filter,
+)
 from flexmodel.control.loop import (
     ClosedLoop,
     StepResponse,
@@ -106,4 +125,21 @@ __all__ = [
     "pole_kernel_available",
     # sensitivity
     "closed_loop_sensitivities",
+    # estimation
+    "TORQUE_PSD",
+    "STATE_PSD",
+    "NotDetectableError",
+    "KalmanResult",
+    "LQGResult",
+    "ScheduledFilter",
+    "measurement_psd",
+    "process_noise",
+    "kalman",
+    "error_covariance",
+    "lqg",
+    "lqg_closed_loop",
+    "modal_observability",
+    "mode_error_variance",
+    "discrete_filter",
+    "scheduled_filter",
 ]

@@ -334,6 +334,7 @@ def simulate_vsmfc(
     tip_force_time: float = 0.0,
     initial_hub_deg: float = 0.0,
     surface: SlidingSurface | None = None,
+    estimator: Any = None,
 ) -> Simulation:
     """Run the sampled closed loop on the full model ``plant``.
 
@@ -358,6 +359,11 @@ def simulate_vsmfc(
         a reaching phase.
     surface : SlidingSurface, optional
         For the LQR: a surface whose ``s`` is recorded (else NaN).
+    estimator : object, optional
+        Replaces the modal filter: ``estimator.estimate(eta, etad)`` gives the
+        retained modal state from the plant's modes at each sample (what its
+        sensors see of them), ``estimator.update(u)`` is told the torque held
+        over the next sample (:class:`flexmodel.vsmfc.observer.ObserverRun`).
 
     Returns
     -------
@@ -443,8 +449,11 @@ def simulate_vsmfc(
     for kk in range(nst + 1):
         t = kk * dt
         eta, etad = stepper.modal()
-        xh[0::2] = Pm @ eta
-        xh[1::2] = Pm @ etad
+        if estimator is None:
+            xh[0::2] = Pm @ eta
+            xh[1::2] = Pm @ etad
+        else:
+            xh[:] = estimator.estimate(eta, etad)
         e = xm - xh
         s = float(C @ e)
         if is_vsmfc:
@@ -456,6 +465,8 @@ def simulate_vsmfc(
             u = ueq + k * sw + lam * s
         else:
             u = -float(Kl @ (xh - xset))
+        if estimator is not None:
+            estimator.update(u)
         d = _signal(d_val, d_t, t)
         F = _signal(F_val, F_t, t)
         tip[kk] = float(plant.c @ eta) / Lp
