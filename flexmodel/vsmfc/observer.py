@@ -60,12 +60,12 @@ __all__ = [
     "simulate_observed",
 ]
 
-#: Default noise of the hub encoder per sample [rad] (a 2^16-count encoder).
-HUB_SD = 1e-4
+#: Default noise of the hub encoder per sample [rad] (about a 2^19-count encoder).
+HUB_SD = 1e-5
 #: Default noise of the root gauge per sample [N m of root moment].
-MOMENT_SD = 1e-3
+MOMENT_SD = 0.1
 #: Default density of the hub torque noise of the observer's design [(N m)^2 s].
-OBSERVER_TORQUE_PSD = 1e-2
+OBSERVER_TORQUE_PSD = 1e-5
 
 
 def sensor_matrix(plant: LinkPlant) -> np.ndarray:
