@@ -48,8 +48,9 @@ from flexmodel.control.estimation import (
 )
 from flexmodel.control.plant import design_plant
 from flexmodel.core.errors import ConfigurationError, NumericalError
-from flexmodel.core.model import Model, Plane
+from flexmodel.core.model import Model, Plane, Subsystem
 from flexmodel.core.params import Parameters
+from flexmodel.core.sensors import Sensor, output_matrices, parse_sensors
 from flexmodel.core.validation import check_integer, check_scalar
 from flexmodel.dynamics.nonlinear import (
     Gains,
@@ -65,11 +66,54 @@ from flexmodel.dynamics.nonlinear import (
 )
 from flexmodel.dynamics.scenarios import MOVE_TIME, law_subsystem
 
-__all__ = ["Outputs", "LQGRun", "simulate_lqg", "compare_lqg"]
+__all__ = ["Outputs", "LQGRun", "sensor_outputs", "simulate_lqg", "compare_lqg"]
 
 #: ``outputs(theta, A, B) -> (C, D)``: the sensors' output matrices on the design
 #: state at the joint vector ``theta`` [rad] (A, B: the design plant there).
 Outputs = Callable[[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def sensor_outputs(
+    sub: Subsystem, sensors: Sequence[str | Sensor], params: Parameters | None = None
+) -> tuple[Outputs, tuple[Sensor, ...]]:
+    """The :data:`Outputs` of a sensor set on the design state, and the parsed sensors.
+
+    With ``y = Cq q + Cv q' + Ca q''`` (:func:`flexmodel.core.sensors.output_matrices`)
+    and ``q'' = A_2 x + B_2 v`` the acceleration rows of the design plant:
+    ``C = [Cq, Cv, 0] + Ca A_2`` and ``D = Ca B_2``.
+
+    Parameters
+    ----------
+    sub : Subsystem
+        The subsystem of the law.
+    sensors : sequence of str or Sensor
+        The sensors (specs such as ``coord:theta1``, ``strain:link2:y``).
+    params : Parameters, optional
+        The parameters (default: the model's defaults).
+
+    Returns
+    -------
+    outputs : callable
+        ``outputs(theta, A, B) -> (C, D)``.
+    parsed : tuple of Sensor
+        The sensors (their ``noise_sd`` and ``unit``).
+
+    Raises
+    ------
+    ConfigurationError
+        If a spec is invalid or the set is empty.
+    """
+    parsed = parse_sensors(sensors, sub.model)
+    if not parsed:
+        raise ConfigurationError("LQG needs at least one sensor")
+    nq, nj = len(sub.coordinates), sub.n_joints
+
+    def outputs(theta: np.ndarray, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        Cq, Cv, Ca = output_matrices(sub, parsed, theta, params)
+        C = np.hstack([Cq, Cv, np.zeros((len(parsed), nj))]) + Ca @ A[nq : 2 * nq]
+        return C, Ca @ B[nq : 2 * nq]
+
+    return outputs, parsed
 
 
 @dataclass(frozen=True)

@@ -40,7 +40,19 @@ def _add_simulate(subparsers: C.Subparsers, model: Model) -> None:
         f"--{model.joints[0]}-step", dest="first_step", type=float, default=math.degrees(_STEP),
         metavar="DEG", help=f"step of {model.joints[0]} [deg]",
     )  # fmt: skip
-    p.add_argument("--law", choices=dynamics.SCENARIO_LAWS, default=dynamics.DEFAULT_SCENARIO_LAW)
+    p.add_argument(
+        "--law", choices=(*dynamics.SCENARIO_LAWS, "lqg"), default=dynamics.DEFAULT_SCENARIO_LAW
+    )
+    p.add_argument(
+        "--sensor", action="append", metavar="SPEC",
+        help="lqg: a sensor (coord:NAME, rate:NAME, strain:LINK:x|y, torsion:LINK, "
+        "accel:LINK:x|y|z, optional @SD)",
+    )  # fmt: skip
+    p.add_argument(
+        "--noise", action="append", type=float, metavar="SD",
+        help="lqg: noise standard deviation per sample of each --sensor, in order [its unit]",
+    )  # fmt: skip
+    p.add_argument("--seed", type=int, default=0, help="lqg: seed of the measurement noise")
     p.add_argument("--schedule", action="store_true", help="gains scheduled on the configuration")
     p.add_argument("--shaper", choices=shaping.SHAPER_TYPES)
     p.add_argument(
@@ -78,6 +90,10 @@ def _add_simulate(subparsers: C.Subparsers, model: Model) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
+    if args.law == "lqg":
+        return _cmd_lqg(args, model)
+    if args.sensor or args.noise:
+        raise ConfigurationError("--sensor and --noise go with --law lqg")
     params = C.params(args, model)
     plot = C.plot_file(args.plot)
     first = model.joints[0]
@@ -181,6 +197,81 @@ def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
 
         C.save_plot(figures.simulation_figure(res, residual_sub), plot)
         out["plot"] = str(plot)
+    return C.emit(args, out, text)
+
+
+def _cmd_lqg(args: argparse.Namespace, model: Model) -> int:
+    """``--law lqg``: the LQR on the Kalman estimate, against full-state LQR."""
+    from flexmodel.dynamics import output_feedback as of
+
+    params = C.params(args, model)
+    first = model.joints[0]
+    sub = dynamics.law_subsystem(model)
+    if sub is None:
+        raise ConfigurationError(
+            f"--law lqg acts on the single-input subsystem of {first}; model {model.name} has none"
+        )
+    if not args.sensor:
+        raise ConfigurationError("--law lqg needs at least one --sensor SPEC")
+    for opt in ("shaper", "start", "end", "control_period"):
+        if getattr(args, opt) not in (None, False):
+            raise ConfigurationError(
+                f"--{opt.replace('_', '-')} does not go with --law lqg (the law and the filter "
+                "run at --dt, at the joint angles given)"
+            )
+    outputs, sensors = of.sensor_outputs(sub, args.sensor, params)
+    if args.noise and len(args.noise) != len(sensors):
+        raise ConfigurationError(
+            f"--noise gives {len(args.noise)} levels for {len(sensors)} sensors: one per --sensor"
+        )
+    sd = args.noise or [s.noise_sd for s in sensors]
+    for s, v in zip(sensors, sd):
+        check_scalar(v, f"--noise of {s.spec}", s.unit, low=0.0, low_open=True)
+    cfg = {}
+    for j in model.joints:
+        if getattr(args, f"joint_{j}", None) is not None:
+            cfg[j] = math.radians(check_angle(f"--{j}", getattr(args, f"joint_{j}"), "deg"))
+    start = model.theta(cfg)
+    step = math.radians(check_angle(f"--{first}-step", args.first_step, "deg"))
+    cmp = of.compare_lqg(
+        model, args.duration, args.dt, start, outputs, sd, params=params, step=step,
+        seed=args.seed, rtol=args.rtol, atol=args.atol,
+    )  # fmt: skip
+    run, full = cmp["lqg"], cmp["lqr"]
+    res = run.result
+    states = list(sub.coordinates) + [f"d{c}" for c in sub.coordinates]
+    states += [f"u_{j}" for j in sub.joints]
+    out: dict[str, Any] = {
+        "model": model.name,
+        "law": "lqg",
+        "sensors": [s.spec for s in sensors],
+        "noise_sd": list(sd),
+        "seed": args.seed,
+        "t": res.t,
+        "q": {c: res.q[:, i] for i, c in enumerate(model.coordinates)},
+        "q_full_state_lqr": {c: full.q[:, i] for i, c in enumerate(model.coordinates)},
+        "residual_lqg": cmp["residual_lqg"],
+        "residual_lqr": cmp["residual_lqr"],
+        "final_error_lqg_rad": cmp["final_error_lqg_rad"],
+        "final_error_lqr_rad": cmp["final_error_lqr_rad"],
+        "rms_difference_rad": cmp["rms_difference_rad"],
+        "estimation_error_rms": dict(zip(states, cmp["estimation_error_rms"])),
+        "filter_poles": {"real": cmp["filter_poles"].real, "imag": cmp["filter_poles"].imag},
+        "run_time_s": res.seconds,
+    }
+
+    def text() -> Iterator[str]:
+        yield (f"{model.name}: lqg ({', '.join(s.spec for s in sensors)}, seed {args.seed}) "
+               f"against full-state lqr, {len(res.t)} samples")  # fmt: skip
+        yield (f"{first} error at the end: lqg {cmp['final_error_lqg_rad']:.3e} rad, "
+               f"lqr {cmp['final_error_lqr_rad']:.3e} rad; RMS difference "
+               f"{cmp['rms_difference_rad']:.3e} rad")  # fmt: skip
+        for k in cmp["residual_lqg"]:
+            yield (f"residual vibration of {k}: lqg {cmp['residual_lqg'][k]:.3e}, "
+                   f"lqr {cmp['residual_lqr'][k]:.3e} sqrt(kg) m")  # fmt: skip
+        slow = min(cmp["filter_poles"], key=lambda z: -z.real)
+        yield f"slowest filter pole: {slow.real:.4g}{slow.imag:+.4g}j rad/s"
+
     return C.emit(args, out, text)
 
 
