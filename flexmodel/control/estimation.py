@@ -34,8 +34,15 @@ grids the law's gains.
 Near an observability line a flexible mode is nearly invisible to the sensors:
 its modal observability (:func:`modal_observability`, ``||C v|| / (||C|| ||v||)``
 for its right eigenvector ``v``) goes to 0 and the error covariance of its
-estimate grows without bound (for a lightly damped mode like
-``1 / measure^2``); :func:`mode_error_variance` measures it.
+estimate grows without bound: for a mode whose own damping is small against
+what the filter adds, like ``1 / measure`` (the scalar filter Riccati
+equation of a weakly observed oscillator, ``S ~ sqrt(q r) / |c|`` for noise
+densities ``q``, ``r`` and output ``c``).  On FLEBOT II's horizontal subsystem
+with the hub encoder and tachometer only (1e-4 rad and 1e-3 rad/s per 1 ms
+sample, the default process noise), near the mode-1 line by point A,
+the error variance of the mode-1 amplitude times the measure stays at
+1.48e-9 kg m^2 from 1e-1 to 1e-4 rad from the line.
+:func:`mode_error_variance` measures it.
 """
 
 from __future__ import annotations

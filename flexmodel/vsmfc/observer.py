@@ -12,7 +12,9 @@ modal coordinates ``eta`` of :func:`~flexmodel.vsmfc.plant.link_plant`:
   hub frame), so ``r_i = x^T K22 psi_i`` with ``x`` the nodes' distances from
   the hub (uniform segments, node ``k`` at ``k L / segments``) and ``psi_i``
   the elastic part of mode ``i``.  (A gauge of half-thickness ``c`` reads the
-  strain ``M_0 c / EI``.)
+  strain ``M_0 c / EI``.)  On the first hub-locked mode of the shipped link
+  with a negligible payload, ``M_0 / w(L)`` is within 1 % (0.21 % low) of the
+  Euler-Bernoulli cantilever's ``EI beta_1^2``, ``beta_1 L = 1.8751``.
 
 The observer (:func:`design_observer`) is the steady-state Kalman filter
 (:func:`flexmodel.control.kalman`) of the design model (the rigid mode and the
