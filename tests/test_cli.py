@@ -326,6 +326,18 @@ def test_reproduce_writes_everything(tmp_path, capsys):
     # shaping the step at A removes most of the lost mode's residual at the nominal frequency
     ei = s["shaping"]["points"]["A"]["ei"]
     assert ei["mode 1"][ei["error"].index(0.0)] < 0.1
+    # output feedback: LQG at A and B keeps the full-state LQR's residual vibration of the
+    # mode the point does not lose within a factor of 4; the observer-fed VSMFC tracks as the
+    # modal-state one (5 %), and its root gauge sees the truncated modes
+    for name, lost in (("A", "mode 1"), ("B", "mode 2")):
+        r = s["estimation"]["lqg"]["points"][name]
+        kept = "mode 2" if lost == "mode 1" else "mode 1"
+        assert r["residual_lqg"][kept] < 4 * r["residual_lqr"][kept]
+        assert r["rms_difference_rad"] < 0.01
+    vo = s["estimation"]["vsmfc_observer"]
+    full, obs = vo["metrics"]["full"], vo["metrics"]["observed"]
+    assert abs(obs["max_tracking_error"] / full["max_tracking_error"] - 1) < 0.05
+    assert vo["spillover"]["moment_ratio"] > 10 * vo["spillover"]["hub_ratio"] > 0
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging left
 
 

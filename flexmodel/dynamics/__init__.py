@@ -2,7 +2,7 @@
 
 Nonlinear simulation (CVODES) with servo, laws, scheduled gains and shaped steps; the
 scenarios of ``flexmodel simulate`` set up on it; motion scenarios across subspaces;
-shaped steps of the closed loop.
+shaped steps of the closed loop; output feedback (LQG on measured outputs).
 
 May import: `flexmodel.control`, `flexmodel.shaping`, `flexmodel.analysis`,
 `flexmodel.numerics`, `flexmodel.core`.
@@ -23,6 +23,13 @@ from flexmodel.dynamics.nonlinear import (
     scheduled_gains,
     servo_ode,
     simulate_nonlinear,
+)
+from flexmodel.dynamics.output_feedback import (
+    LQGRun,
+    Outputs,
+    compare_lqg,
+    sensor_outputs,
+    simulate_lqg,
 )
 from flexmodel.dynamics.scenarios import (
     DEFAULT_SCENARIO_LAW,
@@ -72,4 +79,9 @@ __all__ = [
     "shaped_step",
     "modal_amplitude",
     "mismatch_study",
+    "Outputs",
+    "LQGRun",
+    "sensor_outputs",
+    "simulate_lqg",
+    "compare_lqg",
 ]

@@ -43,7 +43,11 @@ __all__ = ["reproduce", "OUTPUT_FILES"]
 FIGURES = (
     "fig3", "fig4", "fig5", "fig6", "fig7", "shapers", "shaping_AB", "motion",
     "vsmfc_step", "vsmfc_disturbance", "vsmfc_payload", "vsmfc_chattering",
+    "lqg_AB", "vsmfc_observer",
 )  # fmt: skip
+
+#: The sensors of the LQG runs at A and B (their default noise levels).
+LQG_SENSORS = ("coord:theta1", "rate:theta1", "strain:link2:y")
 
 OUTPUT_FILES = (
     *(f"{name}.{ext}" for name in FIGURES for ext in ("png", "svg")),
@@ -116,7 +120,7 @@ def reproduce(
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
-    pr = Progress(11, "reproduce", enabled=progress)
+    pr = Progress(12, "reproduce", enabled=progress)
     t_start = time.perf_counter()
     try:
         names = branches(model.plane())
@@ -148,7 +152,12 @@ def reproduce(
             "motion scenarios (nonlinear model)", lambda: _motion(model, par, stage)
         )
         vsmfc_summary = pr.step("VSMFC of the single flexible link", lambda: _vsmfc(stage))
+        estimation_summary = pr.step(
+            "output feedback (LQG at A and B, observer-fed VSMFC)",
+            lambda: _estimation(model, par, stage),
+        )
         summary = pr.step("summary and report", lambda: _summary(model, par, lines, smaps))
+        summary["estimation"] = estimation_summary
         summary["shaping"] = shaping_summary
         summary["motion"] = motion_summary
         summary["vsmfc"] = vsmfc_summary
@@ -203,6 +212,49 @@ def _vsmfc(stage: Path) -> dict[str, Any]:
     ):
         figures.save(fn(vsmfc.scenario(name)), stage, stem)
     return vsmfc.vsmfc_study()
+
+
+def _estimation(model: Model, par: Parameters, stage: Path) -> dict[str, Any]:
+    """LQG against full-state LQR at A and B; the observer-fed VSMFC against the modal filter."""
+    from flexmodel.dynamics import output_feedback as of
+    from flexmodel.face.figures import estimation as est_figures
+    from flexmodel.vsmfc import observer
+
+    h = model.subsystem(paper.SUBSYSTEM)
+    outputs, sensors = of.sensor_outputs(h, LQG_SENSORS, par)
+    runs = {}
+    for name, (t2, t3) in paper.POINTS.items():
+        start = model.plane().theta(math.radians(t2), math.radians(t3))
+        runs[name] = of.compare_lqg(
+            model, 1.0, 5e-3, start, outputs, [s.noise_sd for s in sensors], params=par,
+            step=math.radians(10.0), seed=0,
+        )  # fmt: skip
+    figures.save(est_figures.fig_lqg(runs), stage, "lqg_AB")
+    vs = observer.observer_comparison(duration=2.0, seed=0)
+    figures.save(est_figures.fig_observer_vsmfc(vs), stage, "vsmfc_observer")
+    keys = ("residual_lqg", "residual_lqr", "final_error_lqg_rad", "final_error_lqr_rad",
+            "rms_difference_rad")  # fmt: skip
+    return {
+        "lqg": {
+            "sensors": [s.spec for s in sensors],
+            "noise_sd": [s.noise_sd for s in sensors],
+            "duration_s": 1.0,
+            "period_s": 5e-3,
+            "points": {
+                name: {
+                    **{k: r[k] for k in keys},
+                    "estimation_error_rms_theta1_rad": float(r["estimation_error_rms"][0]),
+                    "slowest_filter_pole": float(max(r["filter_poles"].real)),
+                }
+                for name, r in runs.items()
+            },
+        },
+        "vsmfc_observer": {
+            "metrics": vs["metrics"],
+            "spillover": vs["spillover"],
+            "estimation_error_rms": vs["estimation_error_rms"],
+        },
+    }
 
 
 def _motion(model: Model, par: Parameters, stage: Path) -> dict[str, Any]:
@@ -392,6 +444,33 @@ def _report(s: dict[str, Any]) -> str:
                 f"{a.get('u_total_variation', float('nan')):.3g} | "
                 f"{b.get('u_total_variation', float('nan')):.3g} |"
             )
+    es = s.get("estimation")
+    if es:
+        lq = es["lqg"]
+        lines += ["", "## Output feedback: LQG against full-state LQR (nonlinear model, 10 deg step of "
+                  f"theta1; sensors {', '.join(lq['sensors'])}, noise {lq['noise_sd']})", "",
+                  "| point | theta1 error at 1 s, LQG [rad] | LQR | RMS difference [rad] | "
+                  "residual mode 1, LQG | LQR | residual mode 2, LQG | LQR |",
+                  "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+        for name, r in lq["points"].items():
+            lines.append(
+                f"| {name} | {r['final_error_lqg_rad']:.3g} | {r['final_error_lqr_rad']:.3g} | "
+                f"{r['rms_difference_rad']:.3g} | {r['residual_lqg']['mode 1']:.3g} | "
+                f"{r['residual_lqr']['mode 1']:.3g} | {r['residual_lqg']['mode 2']:.3g} | "
+                f"{r['residual_lqr']['mode 2']:.3g} |"
+            )
+        vo = es["vsmfc_observer"]
+        mf, mo, sp = vo["metrics"]["full"], vo["metrics"]["observed"], vo["spillover"]
+        lines += ["", "VSMFC of the single link on the observer (hub encoder, root gauge) against the "
+                  "modal state:", "",
+                  "| quantity | modal state | observer |", "|---|---|---|"]  # fmt: skip
+        for k in ("tip_error_after_settle", "max_tracking_error", "u_total_variation",
+                  "spillover_final_m"):  # fmt: skip
+            lines.append(f"| {k} | {mf[k]:.3g} | {mo[k]:.3g} |")
+        lines.append(
+            f"| observation spillover (truncated modes' RMS share: encoder, gauge) | 0 | "
+            f"{sp['hub_ratio']:.3g}, {sp['moment_ratio']:.3g} |"
+        )
     lines += ["", "## Run time [s]", ""]
     lines += [f"- {k}: {v:.2f}" for k, v in s["run_time_s"].items()]
     return "\n".join(lines) + "\n"

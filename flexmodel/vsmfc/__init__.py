@@ -118,6 +118,8 @@ Modules
   reaching-time bounds, the error of ideal sliding, the sampled loop's stability;
 * :mod:`~flexmodel.vsmfc.simulation` -- the sampled closed loop on the full model,
   with hub friction;
+* :mod:`~flexmodel.vsmfc.observer` -- the hub encoder and root gauge, and the
+  VSMFC fed by their Kalman observer instead of the modal filter;
 * :mod:`~flexmodel.vsmfc.performance` -- the figures of merit of a run;
 * :mod:`~flexmodel.vsmfc.study` -- the run of ``flexmodel vsmfc``, the scenarios of
   the figures, and the study of the paper.
@@ -170,6 +172,17 @@ from flexmodel.vsmfc.designs import (
     default_boundary_layer,
     design_lqr,
     design_vsmfc,
+)
+from flexmodel.vsmfc.observer import (
+    HUB_SD,
+    MOMENT_SD,
+    OBSERVER_TORQUE_PSD,
+    Observer,
+    ObserverRun,
+    design_observer,
+    observer_comparison,
+    sensor_matrix,
+    simulate_observed,
 )
 from flexmodel.vsmfc.performance import (
     SETTLE_BAND,
@@ -290,4 +303,13 @@ __all__ = [
     "vsmfc_run",
     "vsmfc_summary_text",
     "vsmfc_study",
+    "HUB_SD",
+    "MOMENT_SD",
+    "OBSERVER_TORQUE_PSD",
+    "sensor_matrix",
+    "Observer",
+    "design_observer",
+    "ObserverRun",
+    "simulate_observed",
+    "observer_comparison",
 ]

@@ -47,9 +47,11 @@ from flexmodel.control.estimation import (
 )
 from flexmodel.core.loading import load_model
 from flexmodel.core.validation import check_integer, check_scalar
-from flexmodel.vsmfc.designs import LQRDesign, VSMFCDesign
-from flexmodel.vsmfc.plant import LinkPlant, ReducedModel
-from flexmodel.vsmfc.simulation import Simulation, simulate_vsmfc
+from flexmodel.vsmfc.designs import LQRDesign, VSMFCDesign, design_vsmfc
+from flexmodel.vsmfc.performance import metrics
+from flexmodel.vsmfc.plant import LinkPlant, ReducedModel, link_plant
+from flexmodel.vsmfc.sampled import DEFAULT_DT
+from flexmodel.vsmfc.simulation import DEFAULT_DURATION, Simulation, simulate_vsmfc
 
 __all__ = [
     "HUB_SD",
@@ -60,6 +62,7 @@ __all__ = [
     "design_observer",
     "ObserverRun",
     "simulate_observed",
+    "observer_comparison",
 ]
 
 #: Default noise of the hub encoder per sample [rad] (about a 2^19-count encoder).
@@ -294,3 +297,53 @@ def simulate_observed(
     rec = ObserverRun(observer, plant, seed)
     sim = simulate_vsmfc(plant, design, dt=observer.dt, estimator=rec, **options)
     return sim, rec
+
+
+def observer_comparison(
+    damping: float = 0.0, duration: float = DEFAULT_DURATION, seed: int = 0
+) -> dict[str, Any]:
+    """The 10 deg tip step of the shipped link: VSMFC on the modal filter and on the observer.
+
+    The nominal design (:func:`~flexmodel.vsmfc.design_vsmfc`, two flexible modes,
+    ``dt`` = :data:`~flexmodel.vsmfc.DEFAULT_DT`) and the observer of
+    :func:`design_observer` with its defaults, on the full model.
+
+    Parameters
+    ----------
+    damping : float, optional
+        The plant's modal damping ratio [-] (0: as shipped).
+    duration : float, optional
+        Simulated time [s].
+    seed : int, optional
+        Seed of the sensors' noise.
+
+    Returns
+    -------
+    dict
+        ``full`` and ``observed`` (the :class:`Simulation` runs), ``record`` (the
+        :class:`ObserverRun`), ``metrics`` (``{"full", "observed"}``: their
+        :class:`~flexmodel.vsmfc.Metrics` as dicts), ``spillover`` (observation spillover,
+        :meth:`ObserverRun.spillover`), ``estimation_error_rms`` (per retained modal state)
+        and ``observer_poles`` [rad/s].
+
+    Raises
+    ------
+    ConfigurationError
+        If a value is out of range.
+    """
+    nominal = link_plant("single_link")
+    plant = nominal if damping == 0 else link_plant("single_link", damping=damping)
+    vs = design_vsmfc(nominal, dt=DEFAULT_DT)
+    obs = design_observer(vs.reduced, nominal, DEFAULT_DT)
+    full = simulate_vsmfc(plant, vs, duration=duration, dt=DEFAULT_DT)
+    observed, rec = simulate_observed(plant, vs, obs, seed=seed, duration=duration)
+    err = np.array(rec.error)
+    return {
+        "full": full,
+        "observed": observed,
+        "record": rec,
+        "metrics": {"full": metrics(full).to_dict(), "observed": metrics(observed).to_dict()},
+        "spillover": rec.spillover(),
+        "estimation_error_rms": np.sqrt(np.mean(err**2, axis=0)),
+        "observer_poles": obs.filter.poles,
+    }

@@ -7,6 +7,7 @@ module that knows FLEBOT II's points and statements).
 May import every layer; nothing imports it.
 """
 
+from flexmodel.face.figures.estimation import fig_lqg, fig_observer_vsmfc
 from flexmodel.face.figures.plots import (
     FORMATS,
     fig3,
@@ -33,6 +34,8 @@ from flexmodel.face.figures.vsmfc import (
 )
 
 __all__ = [
+    "fig_lqg",
+    "fig_observer_vsmfc",
     "sweep_distance",
     "fig3",
     "fig4",
