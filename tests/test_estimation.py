@@ -270,3 +270,43 @@ def test_observer_fed_vsmfc_tracks_and_sees_the_truncated_modes():
     obs12 = design_observer(vs12.reduced, nom, 5e-5)
     _, rec12 = simulate_observed(nom, vs12, obs12, seed=1, duration=0.01)
     assert np.abs(np.array(rec12.truncated_signal)).max() == 0.0
+
+
+def _cli(capsys, *args):
+    from flexmodel.face.cli import main
+
+    code = main(list(args))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_cli_simulate_lqg_json(capsys):
+    import json
+
+    code, out, _ = _cli(
+        capsys, "simulate", "--law", "lqg", "--theta2", "13", "--theta3", "20",
+        "--theta1-step", "5", "--sensor", "coord:theta1", "--sensor", "rate:theta1",
+        "--sensor", "strain:link2:y", "--noise", "1e-4", "--noise", "1e-3", "--noise", "1e-2",
+        "--seed", "2", "--duration", "0.2", "--dt", "5e-3", "--json",
+    )  # fmt: skip
+    assert code == 0
+    d = json.loads(out)
+    assert d["law"] == "lqg" and d["seed"] == 2 and d["noise_sd"] == [1e-4, 1e-3, 1e-2]
+    assert len(d["t"]) == 41 and set(d["residual_lqg"]) == {"mode 1", "mode 2"}
+    assert all(r < 0 for r in d["filter_poles"]["real"])
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--sensor", "coord:w2"], "do not detect"),
+        (["--sensor", "coord:theta1", "--noise", "1", "--noise", "2"], "one per --sensor"),
+        (["--sensor", "coord:theta1", "--noise", "-1"], "must be > 0"),
+        ([], "needs at least one --sensor"),
+        (["--sensor", "nonsense:x"], "nonsense"),
+    ],
+)
+def test_cli_simulate_lqg_bad_input_exits_2(capsys, argv, message):
+    code, _, err = _cli(capsys, "simulate", "--law", "lqg", "--duration", "0.1", "--dt", "5e-3",
+                        "--theta2", "13", "--theta3", "20", *argv)  # fmt: skip
+    assert code == 2 and err.count("\n") == 1 and message in err, err
