@@ -26,7 +26,6 @@ from flexmodel.dynamics.nonlinear import (
 )
 from flexmodel.dynamics.output_feedback import (
     LQGRun,
-    Outputs,
     compare_lqg,
     sensor_outputs,
     simulate_lqg,
@@ -79,7 +78,6 @@ __all__ = [
     "shaped_step",
     "modal_amplitude",
     "mismatch_study",
-    "Outputs",
     "LQGRun",
     "sensor_outputs",
     "simulate_lqg",

@@ -66,7 +66,7 @@ from flexmodel.dynamics.nonlinear import (
 )
 from flexmodel.dynamics.scenarios import MOVE_TIME, law_subsystem
 
-__all__ = ["Outputs", "LQGRun", "sensor_outputs", "simulate_lqg", "compare_lqg"]
+__all__ = ["LQGRun", "sensor_outputs", "simulate_lqg", "compare_lqg"]
 
 #: ``outputs(theta, A, B) -> (C, D)``: the sensors' output matrices on the design
 #: state at the joint vector ``theta`` [rad] (A, B: the design plant there).
@@ -76,7 +76,7 @@ Outputs = Callable[[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.nd
 def sensor_outputs(
     sub: Subsystem, sensors: Sequence[str | Sensor], params: Parameters | None = None
 ) -> tuple[Outputs, tuple[Sensor, ...]]:
-    """The :data:`Outputs` of a sensor set on the design state, and the parsed sensors.
+    """The ``outputs(theta, A, B) -> (C, D)`` of a sensor set on the design state, and the parsed sensors.
 
     With ``y = Cq q + Cv q' + Ca q''`` (:func:`flexmodel.core.sensors.output_matrices`)
     and ``q'' = A_2 x + B_2 v`` the acceleration rows of the design plant:
@@ -184,7 +184,7 @@ def simulate_lqg(
     start : sequence of float
         Joint angles at the start [rad].
     outputs : callable
-        The sensors, :data:`Outputs`.
+        The sensors, ``outputs(theta, A, B) -> (C, D)``.
     noise_sd : sequence of float
         Standard deviation of each sensor's noise per sample [its unit], > 0.
     end : sequence of float, optional
@@ -337,7 +337,7 @@ def compare_lqg(
     start : sequence of float
         Joint angles [rad].
     outputs : callable
-        The sensors, :data:`Outputs`.
+        The sensors, ``outputs(theta, A, B) -> (C, D)``.
     noise_sd : sequence of float
         Each sensor's noise per sample [its unit].
     params : Parameters, optional

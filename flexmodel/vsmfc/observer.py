@@ -190,20 +190,33 @@ class ObserverRun:
         The simulated plant (its sensors see all its modes).
     seed : int, optional
         Seed of the sensors' noise.
+
+    Raises
+    ------
+    ConfigurationError
+        If the seed is not a non-negative integer.
+
+    Attributes
+    ----------
+    measured : list of ndarray
+        The measurements at each sample [rad, N m].
+    truncated_signal : list of ndarray
+        The part of each due to the truncated modes (observation spillover).
+    error : list of ndarray
+        The estimation error of the retained modal state at each sample.
     """
 
     observer: Observer
     plant: LinkPlant
     seed: int = 0
-    measured: list[np.ndarray] = field(default_factory=list)
-    truncated_signal: list[np.ndarray] = field(default_factory=list)
-    error: list[np.ndarray] = field(default_factory=list)
+    measured: list[np.ndarray] = field(default_factory=list, init=False)
+    truncated_signal: list[np.ndarray] = field(default_factory=list, init=False)
+    error: list[np.ndarray] = field(default_factory=list, init=False)
 
     def __post_init__(self) -> None:
         self._rng = np.random.default_rng(check_integer(self.seed, "seed", low=0))
         self._Cp = sensor_matrix(self.plant)
         self._N = self.observer.C.shape[1] // 2
-        self._Pm = None
         self._xh = np.zeros(self.observer.C.shape[1])
         self._y = np.zeros(2)
 
