@@ -213,7 +213,7 @@ def _cmd_lqg(args: argparse.Namespace, model: Model) -> int:
         )
     if not args.sensor:
         raise ConfigurationError("--law lqg needs at least one --sensor SPEC")
-    for opt in ("shaper", "start", "end", "control_period"):
+    for opt in ("shaper", "start", "end", "control_period", "schedule"):
         if getattr(args, opt) not in (None, False):
             raise ConfigurationError(
                 f"--{opt.replace('_', '-')} does not go with --law lqg (the law and the filter "
