@@ -191,11 +191,6 @@ class ObserverRun:
     seed : int, optional
         Seed of the sensors' noise.
 
-    Raises
-    ------
-    ConfigurationError
-        If the seed is not a non-negative integer.
-
     Attributes
     ----------
     measured : list of ndarray
@@ -204,6 +199,11 @@ class ObserverRun:
         The part of each due to the truncated modes (observation spillover).
     error : list of ndarray
         The estimation error of the retained modal state at each sample.
+
+    Raises
+    ------
+    ConfigurationError
+        If the seed is not a non-negative integer.
     """
 
     observer: Observer
