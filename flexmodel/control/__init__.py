@@ -7,7 +7,8 @@ stabilisability test (:mod:`~flexmodel.control.lq`), the structured law of Eq. (
 (:mod:`~flexmodel.control.loop`), closed-loop pole maps (:mod:`~flexmodel.control.pole_maps`)
 and their sensitivities (:mod:`~flexmodel.control.sensitivity`), the stability of a
 sampled law (:mod:`~flexmodel.control.sampled`), and the Kalman filter and LQG
-(:mod:`~flexmodel.control.estimation`).
+(:mod:`~flexmodel.control.estimation`), sampled and scheduled
+(:mod:`~flexmodel.control.filter_schedule`).
 
 May import: `flexmodel.analysis`, `flexmodel.numerics`, `flexmodel.core`.
 """
@@ -19,8 +20,6 @@ from flexmodel.control.estimation import (
     KalmanResult,
     LQGResult,
     NotDetectableError,
-    ScheduledFilter,
-    discrete_filter,
     error_covariance,
     kalman,
     lqg,
@@ -29,8 +28,8 @@ from flexmodel.control.estimation import (
     modal_observability,
     mode_error_variance,
     process_noise,
-    scheduled_filter,
 )
+from flexmodel.control.filter_schedule import ScheduledFilter, discrete_filter, scheduled_filter
 from flexmodel.control.loop import (
     ClosedLoop,
     StepResponse,

@@ -39,13 +39,11 @@ from flexmodel.control.estimation import (
     STATE_PSD,
     TORQUE_PSD,
     KalmanResult,
-    ScheduledFilter,
-    discrete_filter,
     kalman,
     measurement_psd,
     process_noise,
-    scheduled_filter,
 )
+from flexmodel.control.filter_schedule import ScheduledFilter, discrete_filter, scheduled_filter
 from flexmodel.control.plant import design_plant
 from flexmodel.core.errors import ConfigurationError, NumericalError
 from flexmodel.core.model import Model, Plane, Subsystem

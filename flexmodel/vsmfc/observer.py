@@ -41,10 +41,10 @@ import numpy as np
 from flexmodel.control.estimation import (
     STATE_PSD,
     KalmanResult,
-    discrete_filter,
     kalman,
     measurement_psd,
 )
+from flexmodel.control.filter_schedule import discrete_filter
 from flexmodel.core.loading import load_model
 from flexmodel.core.validation import check_integer, check_scalar
 from flexmodel.vsmfc.designs import LQRDesign, VSMFCDesign, design_vsmfc
