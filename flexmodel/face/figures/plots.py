@@ -273,7 +273,8 @@ def fig4(
     ax.grid(alpha=0.3)
     ax.set_aspect("equal")
     _plane_labels(ax, plane)
-    ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
+    if ax.get_legend_handles_labels()[0]:  # (another robot's map has no paper marks)
+        ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
     ax.set_title(
         f"Fig. 4  Complete map of singular lines\n({sub.name} subsystem; "
         f"{plane.label()}; {_param_note(sub.model, params)})",
