@@ -206,7 +206,8 @@ def observability_matrix(
     ConfigurationError
         If a joint has no servo gain, or a spec or the configuration is invalid.
     """
-    A, C = _servo_plant(sub, sensors, config, params)
+    plant = servo_plant(sub, sensors, config, params)
+    A, C = plant["A"], plant["C"]
     if scaled:
         mats = sub.matrices(config, params)
         A = A / math.sqrt(np.trace(mats["S"] @ mats["K22"]) / sub.n_elastic)
@@ -266,13 +267,6 @@ def servo_plant(
         "D": Ca @ MB,
         "R": noise_covariance(sens),
     }
-
-
-def _servo_plant(
-    sub: Subsystem, sensors: Sequence[Sensor | str], config: Config, params: Parameters | None
-) -> tuple[np.ndarray, np.ndarray]:
-    pl = servo_plant(sub, sensors, config, params)
-    return pl["A"], pl["C"]
 
 
 def observe(
