@@ -72,6 +72,89 @@ def _moment_matrices(ch: Chain, seg: Segment) -> tuple[sp.Matrix, sp.Matrix]:
     return A, B
 
 
+def _links(ch: Chain) -> list[list[Segment]]:
+    """The segments grouped by link, in chain order."""
+    groups: list[list[Segment]] = []
+    for seg in ch.segments:
+        if seg.index == 1:
+            groups.append([])
+        groups[-1].append(seg)
+    return groups
+
+
+def _link_compliance(ch: Chain, segs: list[Segment], C: sp.Matrix) -> None:
+    """Add one link's share of the compliance to ``C`` (3n x 3n), in closed form.
+
+    The sum over the link's segments of the per-segment integrals is one
+    integral over the link, ``x`` from its root: every load beyond the link
+    has a moment ``A + x B`` over the whole link (a node of a later link whose
+    link root is carried by a node at or beyond this link: ``A = (p_k -
+    p_prev) x u``, ``B = 0``; beyond a massless link of one segment: ``A = (p_k
+    - r) x u``, ``B = -t x u``), and a node of the link itself at ``s_k``
+    loads only ``x < s_k``, with the moment ``(s_k - x) (t x u)``.  The
+    integrals of products of these are exact polynomials in ``s_k`` (the
+    cantilever influence table ``s_i^2 (3 s_j - s_i) / 6`` on one link), so a
+    link of N segments costs one term per pair of loads, not N.
+    """
+    first = segs[0]
+    F = _flexibility(first)
+    if F == sp.zeros(3, 3):
+        return
+    N = len(segs)
+    L = N * first.length
+    t, root, n0 = first.t, first.root, first.first_node
+    # columns: own nodes (fraction r of the link, axis a) and the loads beyond
+    own: list[tuple[int, int, sp.Rational]] = []
+    far: list[tuple[int, sp.Matrix, sp.Matrix]] = []
+    for node in ch.nodes:
+        if node.index < n0:
+            continue
+        for a, u in enumerate(node.frame):
+            col = 3 * node.index + a
+            if node.link == first.link:
+                own.append((col, a, sp.Rational(node.k, N)))
+            elif node.prev is not None and node.prev >= n0:
+                far.append((col, (node.rigid - ch.nodes[node.prev].rigid).cross(u), sp.zeros(3, 1)))
+            else:
+                assert N == 1  # only a massless link (one segment) carries such loads
+                far.append((col, (node.rigid - root).cross(u), -t.cross(u)))
+    frame = first.ex, first.ey, first.t
+    w = [t.cross(u) for u in frame]
+    G = [[(w[a].T * F * w[b])[0, 0] for b in range(3)] for a in range(3)]
+    L2, L3 = L**2, L**3
+    for i, (ci, ai, ri) in enumerate(own):
+        for cj, aj, rj in own[i:]:
+            m = min(ri, rj)
+            k = ri * rj * m - (ri + rj) * m**2 / 2 + m**3 / 3
+            if G[ai][aj] != 0:
+                C[ci, cj] += k * L3 * G[ai][aj]
+                if ci != cj:
+                    C[cj, ci] = C[ci, cj]
+    FAB = [(F * A, F * B) for _, A, B in far]
+    wF = [w[a].T for a in range(3)]
+    for cj, (FA, FB) in zip((c for c, _, _ in far), FAB):
+        ab = [((wF[a] * FA)[0, 0] * L2, (wF[a] * FB)[0, 0] * L3) for a in range(3)]
+        for ci, ai, ri in own:
+            a_, b_ = ab[ai]
+            e = ri**2 / 2 * a_ + ri**3 / 6 * b_
+            if e != 0:
+                C[ci, cj] += e
+                C[cj, ci] = C[ci, cj]
+    for i, (ci, Ai, Bi) in enumerate(far):
+        for j in range(i, len(far)):
+            cj, Aj, Bj = far[j]
+            FA, FB = FAB[j]
+            e = (
+                L * (Ai.T * FA)[0, 0]
+                + L2 / 2 * ((Ai.T * FB)[0, 0] + (Bi.T * FA)[0, 0])
+                + L3 / 3 * (Bi.T * FB)[0, 0]
+            )
+            if e != 0:
+                C[ci, cj] += e
+                if ci != cj:
+                    C[cj, ci] = C[ci, cj]
+
+
 def relative_compliance(ch: Chain, simplify: Simplify) -> sp.Matrix:
     """Compliance of the generic elastic coordinates (2n x 2n, node by node, x then y).
 
@@ -80,6 +163,29 @@ def relative_compliance(ch: Chain, simplify: Simplify) -> sp.Matrix:
     DescriptionError
         If a node could move along its link relative to its root (the chain
         is not axially rigid in these coordinates).
+    """
+    n = len(ch.nodes)
+    C = sp.zeros(3 * n, 3 * n)
+    for segs in _links(ch):
+        _link_compliance(ch, segs, C)
+    C = C.applyfunc(simplify)
+    for node in ch.nodes:
+        ax = 3 * node.index + 2
+        if any(C[ax, j] != 0 for j in range(3 * n)):
+            raise DescriptionError(
+                f"{ch.desc.name}: node {node.k} of link {node.link!r} can move along its link "
+                "relative to the node before it (a massless flexible link between them?); "
+                "put a mass at the joint between them"
+            )
+    keep = [3 * i + a for i in range(n) for a in (0, 1)]
+    return C.extract(keep, keep)
+
+
+def relative_compliance_by_segments(ch: Chain, simplify: Simplify) -> sp.Matrix:
+    """:func:`relative_compliance` summed segment by segment (3n x 3n, no check).
+
+    The direct form of the unit-load method, one integral per segment, kept
+    as the reference that the closed form per link is tested against.
     """
     n = len(ch.nodes)
     C = sp.zeros(3 * n, 3 * n)
@@ -92,17 +198,7 @@ def relative_compliance(ch: Chain, simplify: Simplify) -> sp.Matrix:
         FA, FB = F * A, F * B
         X = A.T * FB
         C += l * (A.T * FA) + l**2 / 2 * (X + X.T) + l**3 / 3 * (B.T * FB)
-    C = C.applyfunc(simplify)
-    for node in ch.nodes:
-        ax = 3 * node.index + 2
-        if any(C[ax, j] != 0 for j in range(3 * n)):
-            raise DescriptionError(
-                f"{ch.desc.name}: node {node.k} of link {node.link!r} can move along its link "
-                "relative to the node before it (a massless flexible link between them?); "
-                "put a mass at the joint between them"
-            )
-    keep = [3 * i + a for i in range(n) for a in (0, 1)]
-    return C.extract(keep, keep)
+    return C.applyfunc(simplify)
 
 
 def root_moment_rows(ch: Chain, simplify: Simplify) -> tuple[list[str], sp.Matrix]:

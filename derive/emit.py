@@ -89,20 +89,40 @@ def _indent(lines: Sequence[str], n: int = 4) -> list[str]:
     return [(" " * n + ln) if ln else "" for ln in lines]
 
 
-def emit_function(spec: FunctionSpec) -> str:
-    """Source of the factory function for one Function."""
-    printer = CasadiPrinter()
-    # Common subexpressions over all outputs at once; numbered x0, x1, ...
-    flat: list[sp.Expr] = []
-    shapes = []
-    for _, mat in spec.outputs:
-        shapes.append(mat.shape)
-        flat.extend(mat)
-    replacements, reduced = sp.cse(flat, symbols=sp.numbered_symbols("x"), order="canonical")
+@dataclass
+class _Builder:
+    """One matrix, printed once as a builder ``def NAME(inputs) -> ca.SX`` of the module."""
 
+    name: str
+    inputs: tuple[Input, ...]
+    matrix: sp.Matrix
+    source: str = ""
+
+
+def _needed_inputs(mat: sp.Matrix, inputs: Sequence[Input]) -> tuple[Input, ...]:
+    """The smallest inputs of a Function that ``mat``'s free symbols need, in its order.
+
+    An input whose symbols begin another's (``theta`` of ``q = [theta, e]``) is
+    preferred, so a builder of the joint angles serves Functions of ``q`` and of
+    ``theta`` alike.
+    """
+    free = mat.free_symbols
+    out = []
+    for inp in inputs:
+        own = set(inp.symbols) | {s for s, _ in inp.derived}
+        if not free & own:
+            continue
+        out.append(inp)
+    return tuple(out)
+
+
+def _builder_source(b: _Builder, printer: CasadiPrinter) -> str:
+    """Source of a builder: unpack the used symbols, the common subexpressions, the entries."""
+    flat = list(b.matrix)
+    replacements, reduced = sp.cse(flat, symbols=sp.numbered_symbols("x"), order="canonical")
     allowed: set[sp.Symbol] = set()
     derived: dict[sp.Symbol, sp.Expr] = {}
-    for inp in spec.inputs:
+    for inp in b.inputs:
         allowed.update(inp.symbols)
         derived.update(dict(inp.derived))
     used: set[sp.Symbol] = set()
@@ -118,12 +138,9 @@ def emit_function(spec: FunctionSpec) -> str:
     missing = used - allowed - set(derived)
     if missing:
         names = ", ".join(sorted(map(str, missing)))
-        raise ValueError(f"{spec.name}: free symbols not among the inputs: {names}")
-
+        raise ValueError(f"{b.name}: free symbols not among the inputs: {names}")
     body: list[str] = []
-    for inp in spec.inputs:
-        body.append(f'{inp.name} = ca.SX.sym("{inp.name}", {len(inp.symbols)})')
-    for inp in spec.inputs:
+    for inp in b.inputs:
         for i, s in enumerate(inp.symbols):
             if s in used:
                 body.append(f"{s} = {inp.name}[{i}]")
@@ -132,20 +149,96 @@ def emit_function(spec: FunctionSpec) -> str:
                 body.append(f"{s} = {printer.doprint(d)}")
     for sym, expr in replacements:
         body.append(f"{sym} = {printer.doprint(expr)}")
-    pos = 0
+    r, c = b.matrix.shape
+    body.append(f"out = ca.SX({r}, {c})")
+    for i in range(r):
+        for j in range(c):
+            e = reduced[i * c + j]
+            if e != 0:
+                body.append(f"out[{i}, {j}] = {printer.doprint(e)}")
+    body.append("return out")
+    args = ", ".join(f"{inp.name}: ca.SX" for inp in b.inputs)
+    lines = [f"def {b.name}({args}) -> ca.SX:"]
+    lines += _indent(
+        [f'"""The {r}x{c} matrix of {b.name[1:]} (its common subexpressions x0, ...)."""']
+    )
+    lines += _indent(body)
+    return "\n".join(lines) + "\n"
+
+
+def _call(b: _Builder, inputs: Sequence[Input]) -> str:
+    """The call of builder ``b`` from a Function of ``inputs`` (a prefix of an input is sliced)."""
+    args = []
+    for need in b.inputs:
+        for inp in inputs:
+            if inp.symbols == need.symbols:
+                args.append(inp.name)
+                break
+            if inp.symbols[: len(need.symbols)] == need.symbols:
+                args.append(f"{inp.name}[:{len(need.symbols)}]")
+                break
+        else:  # pragma: no cover - the builder's inputs come from the Function's
+            raise ValueError(f"{b.name}: no input of the Function carries {need.name}")
+    return f"{b.name}({', '.join(args)})"
+
+
+class _Builders:
+    """The matrices of a module's Functions, each distinct one printed once."""
+
+    def __init__(self, inputs: Sequence[Input]) -> None:
+        #: every input any Function has, narrowest first (``theta`` before ``q``)
+        self.inputs = sorted(dict.fromkeys(inputs), key=lambda i: len(i.symbols))
+        self.by_key: dict[sp.ImmutableMatrix, _Builder] = {}
+        self.names: set[str] = set()
+
+    def get(self, spec: FunctionSpec, out_name: str, mat: sp.Matrix) -> _Builder:
+        key = sp.ImmutableMatrix(mat)
+        if key in self.by_key:
+            return self.by_key[key]
+        inputs = self._inputs(mat, spec)
+        name = f"_{spec.name}_{out_name}"
+        while name in self.names:
+            name += "_"
+        self.names.add(name)
+        b = _Builder(name, inputs, mat)
+        self.by_key[key] = b
+        return b
+
+    def _inputs(self, mat: sp.Matrix, spec: FunctionSpec) -> tuple[Input, ...]:
+        need = _needed_inputs(mat, spec.inputs)
+        out = []
+        for inp in need:
+            # the narrowest input whose symbols begin this one's and hold what mat uses
+            free = mat.free_symbols
+            for cand in self.inputs:
+                own = set(cand.symbols) | {s for s, _ in cand.derived}
+                if (
+                    inp.symbols[: len(cand.symbols)] == cand.symbols
+                    and (free & (set(inp.symbols) | {s for s, _ in inp.derived})) <= own
+                ):
+                    out.append(cand)
+                    break
+            else:  # pragma: no cover
+                out.append(inp)
+        return tuple(dict.fromkeys(out))
+
+
+def _factory_source(spec: FunctionSpec, builders: _Builders) -> str:
+    """Source of the factory function of one Function (its matrices from the builders)."""
+    allowed = {str(s) for inp in spec.inputs for s in inp.symbols}
+    allowed |= {str(s) for inp in spec.inputs for s, _ in inp.derived}
+    body: list[str] = []
+    for inp in spec.inputs:
+        body.append(f'{inp.name} = ca.SX.sym("{inp.name}", {len(inp.symbols)})')
     out_names = []
-    for (name, _), (r, c) in zip(spec.outputs, shapes):
+    shapes = []
+    for name, mat in spec.outputs:
         local = f"out_{name}"
-        if any(str(sym) == local for sym in allowed | set(derived)):
+        if local in allowed:
             raise ValueError(f"{spec.name}: output variable {local} shadows a symbol")
         out_names.append(local)
-        body.append(f"{local} = ca.SX({r}, {c})")
-        for i in range(r):
-            for j in range(c):
-                e = reduced[pos + i * c + j]
-                if e != 0:
-                    body.append(f"{local}[{i}, {j}] = {printer.doprint(e)}")
-        pos += r * c
+        shapes.append(mat.shape)
+        body.append(f"{local} = {_call(builders.get(spec, name, mat), spec.inputs)}")
     body.extend(spec.post)
     in_list = ", ".join(i.name for i in spec.inputs)
     in_names = ", ".join(f'"{i.name}"' for i in spec.inputs)
@@ -174,8 +267,27 @@ def emit_function(spec: FunctionSpec) -> str:
     return "\n".join(lines) + "\n"
 
 
+def emit_function(spec: FunctionSpec) -> str:
+    """Source of the factory of one Function with the builders of its matrices before it."""
+    builders = _Builders([i for i in spec.inputs])
+    factory = _factory_source(spec, builders)
+    printer = CasadiPrinter()
+    parts = [_builder_source(b, printer) for b in builders.by_key.values()]
+    return "\n\n".join([*parts, factory])
+
+
 def emit_module(header: str, preamble: str, specs: Sequence[FunctionSpec]) -> str:
-    """A whole generated module: header docstring, preamble, the factories."""
+    """A whole generated module: header docstring, preamble, the builders, the factories.
+
+    Each distinct matrix of the Functions (``M(q)`` serves five of them, the
+    compliance eight) is common-subexpression-eliminated and printed once, as a
+    builder ``_NAME(inputs) -> ca.SX`` that the factories call: the module's
+    size and its derivation grow with the matrices, not with the Functions.
+    """
+    builders = _Builders([i for s in specs for i in s.inputs])
+    factories = [_factory_source(s, builders) for s in specs]
+    printer = CasadiPrinter()
     parts = [header.rstrip() + "\n", preamble.rstrip() + "\n"]
-    parts += [emit_function(s) for s in specs]
+    parts += [_builder_source(b, printer) for b in builders.by_key.values()]
+    parts += factories
     return "\n\n".join(parts)

@@ -16,7 +16,7 @@ from .lagrange import Block, ChainModel
 __all__ = ["GENERATOR_VERSION", "build_module", "init_source"]
 
 #: Bump when the generator's output format changes.
-GENERATOR_VERSION = "2"
+GENERATOR_VERSION = "3"
 
 HEADER = '''"""{title}
 

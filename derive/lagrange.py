@@ -122,8 +122,12 @@ class ChainModel:
         self.elastic: list[sp.Symbol] = current
         self._coord_subs = subs
         self.P = P
-        self.compliance = (P * Cg * P.T).applyfunc(self.simplify)
         self.moment_names = moment_names
+        if not self.desc.redefinitions:  # P = I: no products of large symbolic matrices
+            self.compliance, self.W, self.W_table = Cg, Wg, Wt
+            self.generic_names = names
+            return
+        self.compliance = (P * Cg * P.T).applyfunc(self.simplify)
         self.W = (Wg * P.T).applyfunc(self.simplify) if Wg.rows else Wg
         #: every link's root moments (x-, y-bending, torsion) per unit coordinate force
         self.W_table = (Wt * P.T).applyfunc(self.simplify) if Wt.rows else Wt
@@ -187,11 +191,11 @@ class ChainModel:
     @cached_property
     def M_lin(self) -> sp.Matrix:
         """M(theta) = M(q) at e = 0."""
-        return self.M_full.subs(self.e_zero).applyfunc(self.simplify)
+        return self.M_full.xreplace(self.e_zero).applyfunc(self.simplify)
 
     @cached_property
     def g_lin(self) -> sp.Matrix:
-        return self.g_full.subs(self.e_zero).applyfunc(self.simplify)
+        return self.g_full.xreplace(self.e_zero).applyfunc(self.simplify)
 
     # -- blocks --------------------------------------------------------------
     def depends_on(self, exprs, joint: sp.Symbol) -> bool:

@@ -171,3 +171,127 @@ def test_no_top_level_generated_module(tmp_path):
         tmp_path,
     )
     assert r.returncode == 0 and r.stdout.strip() == "M_horizontal", r.stderr
+
+
+#: A chain with every kind of load a link's closed-form compliance distinguishes: a
+#: segmented massive link, a massless flexible link (one segment) carrying the loads
+#: beyond it, a fixed rotation, a link with a tip mass only, and joints between them.
+_MIXED_CHAIN = """
+name = "mixed"
+title = "closed-form compliance test chain"
+gravity = 9.80665
+[parameters]
+La = { value = 1.0, unit = "m", doc = "a" }
+Lb = { value = 0.4, unit = "m", doc = "b" }
+Lc = { value = 0.7, unit = "m", doc = "c" }
+EIa = { value = 30.0, unit = "N m^2", doc = "a" }
+GJa = { value = 20.0, unit = "N m^2", doc = "a" }
+EIb = { value = 12.0, unit = "N m^2", doc = "b" }
+GJb = { value = 9.0, unit = "N m^2", doc = "b" }
+EIc = { value = 8.0, unit = "N m^2", doc = "c" }
+rhoa = { value = 1.5, unit = "kg/m", doc = "a" }
+rhoc = { value = 0.8, unit = "kg/m", doc = "c" }
+mt = { value = 0.3, unit = "kg", doc = "tip" }
+I1 = { value = 0.2, unit = "kg m^2", doc = "hub" }
+[[chain]]
+joint = "q1"
+axis = "z"
+inertia = "I1"
+[[chain]]
+fixed = "y"
+angle_deg = 90
+[[chain]]
+link = "a"
+length = "La"
+EI = "EIa"
+GJ = "GJa"
+mass_per_length = "rhoa"
+segments = 3
+[[chain]]
+joint = "q2"
+axis = "y"
+[[chain]]
+link = "b"
+length = "Lb"
+EI = "EIb"
+GJ = "GJb"
+[[chain]]
+link = "c"
+length = "Lc"
+EI = "EIc"
+mass_per_length = "rhoc"
+tip_mass = "mt"
+segments = 2
+[[chain]]
+fixed = "x"
+angle_deg = 30
+[[chain]]
+joint = "q3"
+axis = "x"
+[[chain]]
+link = "d"
+length = "Lb"
+EI = "EIb"
+tip_mass = "mt"
+"""
+
+
+@pytest.mark.parametrize("which", ["flebot2", "arm3", "crane_jib", "mixed"])
+def test_closed_form_compliance_equals_the_sum_over_segments(which, tmp_path):
+    """The per-link closed form of the compliance is the unit-load sum over every segment.
+
+    ``beams.relative_compliance`` integrates each link at once (the loads of the link's
+    own nodes and those beyond it); ``beams.relative_compliance_by_segments`` sums one
+    integral per segment, the direct form of the unit-load method.  Every entry must
+    be the same expression (the exact trigonometric normal form is unique), for the
+    shipped arms, the test crane and a chain with a massless link, fixed rotations and
+    a tip-mass-only link.
+    """
+    _sympy()
+    from derive import beams, trig
+    from derive.chain import build_chain
+    from derive.description import load_description
+
+    if which == "mixed":
+        path = tmp_path / "mixed.toml"
+        path.write_text(_MIXED_CHAIN, encoding="utf-8")
+    elif which == "crane_jib":
+        path = ROOT / "tests" / "data" / "crane_jib.toml"
+    else:
+        path = ROOT / "robots" / f"{which}.toml"
+    ch = build_chain(load_description(path))
+    simplify = lambda e: trig.normal(e, ch.pairs)  # noqa: E731
+    n = len(ch.nodes)
+    reference = beams.relative_compliance_by_segments(ch, simplify)
+    keep = [3 * i + a for i in range(n) for a in (0, 1)]
+    closed = beams.relative_compliance(ch, simplify)
+    assert closed.shape == (2 * n, 2 * n)
+    assert closed == reference.extract(keep, keep)
+
+
+def test_single_link_compliance_is_the_cantilever_influence_table():
+    """The shipped single link (12 segments, clamped at the locked hub) against Euler-Bernoulli.
+
+    For a cantilever of bending stiffness EI loaded at ``s_j``, the deflection at
+    ``s_i <= s_j`` is ``s_i^2 (3 s_j - s_i) / (6 EI)`` (Maxwell's reciprocity gives the
+    rest); the lumped model's nodes sit at ``s_k = k L / 12``, and both bending
+    directions carry the same EI.  Written here from the beam formula, not from the
+    derivation.
+    """
+    import numpy as np
+    from flexmodel.generated import single_link as gen
+
+    meta = gen.METADATA
+    values = {"L": 0.83, "EI": 7.4, "rho": 0.5, "m_tip": 0.1, "Ih": 0.05, "Lambda1": 5.0}
+    p = [values[q["name"]] for q in meta["parameters"]]
+    C = np.array(gen.compliance()([0.0], p))
+    elastic = [c for c in meta["coordinates"] if c["kind"] == "elastic"]
+    N = 12
+    expected = np.zeros((len(elastic), len(elastic)))
+    for a, ca_ in enumerate(elastic):
+        for b, cb in enumerate(elastic):
+            if ca_["direction"] != cb["direction"]:
+                continue
+            si, sj = sorted((ca_["node"] * values["L"] / N, cb["node"] * values["L"] / N))
+            expected[a, b] = si**2 * (3 * sj - si) / (6 * values["EI"])
+    np.testing.assert_allclose(C, expected, rtol=1e-13, atol=0)

@@ -30,7 +30,7 @@ __all__ = [
 ]
 
 #: The generator format versions (``METADATA["generator"]``) this runtime reads.
-SUPPORTED_GENERATORS = ("2",)
+SUPPORTED_GENERATORS = ("2", "3")
 
 
 class MetadataError(ConfigurationError):
