@@ -1,9 +1,11 @@
 """How the cost of a model grows with its segments: derive, modes, singular, lines.
 
 ``python benchmarks/scale.py [--n 4,8,16,32] [--out FILE.json]`` derives and
-analyses two families of descriptions at N segments per link and prints one
+analyses three families of descriptions at N segments per link and prints one
 table, with every time also as a ratio to FLEBOT II's in the same run:
 
+* ``link``: the shipped single flexible link on its hub (robots/single_link.toml)
+  with N segments: 2N elastic coordinates, no configuration (``modes`` only);
 * ``boom``: a slewing, luffing crane with one boom of N segments (joints
   about z and y, a tip mass): the slew subsystem has N elastic coordinates
   and depends on the luff angle (singular points, no lines);
@@ -96,7 +98,11 @@ segments = {n}
 
 
 def description(kind: str, n: int) -> str:
-    """The TOML text of the ``boom`` or ``jib`` crane with ``n`` segments per link."""
+    """The TOML text of the ``link``, the ``boom`` or ``jib`` crane with ``n`` segments per link."""
+    if kind == "link":
+        text = (ROOT / "robots" / "single_link.toml").read_text(encoding="utf-8")
+        text = text.replace("segments = 12", f"segments = {n}")
+        return text.replace('name = "single_link"', f'name = "link{n}"', 1)
     text = BOOM.format(name=f"{kind}{n}", n=n)
     if kind == "jib":
         text = text.replace("\n[[chain]]", JIB.format() + "\n[[chain]]", 1)
@@ -118,6 +124,8 @@ CHILD = textwrap.dedent(
     if kind == "flebot2":
         sub, cfg = model.subsystem("horizontal"), {"theta2": math.radians(-10), "theta3": math.radians(41)}
         cut, lines_plane = math.radians(-10), None
+    elif kind == "link":  # no configuration: modes only
+        sub, cfg, cut = model.subsystem("horizontal"), {}, None
     else:
         sub = model.subsystem("slew")
         cfg = {j: math.radians(30) for j in sub.configuration}
@@ -125,8 +133,9 @@ CHILD = textwrap.dedent(
     def modes():
         sub.modes(cfg); sigma(sub, cfg); modal_coupling(sub, cfg)
     timed("modes", modes)
-    timed("singular", lambda: singular_points(sub, cut))
-    if kind != "boom":
+    if kind != "link":
+        timed("singular", lambda: singular_points(sub, cut))
+    if kind not in ("boom", "link"):
         modes_ = None if kind == "flebot2" else (1, 2, 3)
         lines = timed("lines", lambda: singular_lines(sub, modes=modes_))
         out["untraced"] = sum(ln.failure is not None for ln in lines)
@@ -189,7 +198,7 @@ def measure(kind: str, n: int | None, work: Path) -> dict[str, object]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", default="4,8,16,32", help="segments per link (comma-separated)")
-    ap.add_argument("--kinds", default="boom,jib", help="model families (boom, jib)")
+    ap.add_argument("--kinds", default="link,boom,jib", help="model families (link, boom, jib)")
     ap.add_argument("--out", type=Path, help="also write the rows as JSON")
     args = ap.parse_args(argv)
     print(f"load average: {os.getloadavg()[0]:.2f} (2-core machine)", flush=True)

@@ -30,15 +30,18 @@ relative to its root): :func:`relative_compliance` proves it, or raises.
 from __future__ import annotations
 
 from collections.abc import Callable
+from fractions import Fraction
 
 import sympy as sp
 
-from .chain import Chain, Segment
+from .chain import Chain, Segment, has_fixed_trig
 from .description import DescriptionError
 
 __all__ = ["relative_compliance", "root_moment_rows", "root_moment_table"]
 
 Simplify = Callable[[sp.Expr], sp.Expr]
+
+_UNIT = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1)}
 
 
 def _flexibility(seg: Segment) -> sp.Matrix:
@@ -82,7 +85,9 @@ def _links(ch: Chain) -> list[list[Segment]]:
     return groups
 
 
-def _link_compliance(ch: Chain, segs: list[Segment], C: sp.Matrix) -> None:
+def _link_compliance(
+    ch: Chain, segs: list[Segment], C: sp.Matrix, simplify: Simplify, dirty: set[tuple[int, int]]
+) -> None:
     """Add one link's share of the compliance to ``C`` (3n x 3n), in closed form.
 
     The sum over the link's segments of the per-segment integrals is one
@@ -104,7 +109,7 @@ def _link_compliance(ch: Chain, segs: list[Segment], C: sp.Matrix) -> None:
     L = N * first.length
     t, root, n0 = first.t, first.root, first.first_node
     # columns: own nodes (fraction r of the link, axis a) and the loads beyond
-    own: list[tuple[int, int, sp.Rational]] = []
+    own: list[tuple[int, int, Fraction]] = []
     far: list[tuple[int, sp.Matrix, sp.Matrix]] = []
     for node in ch.nodes:
         if node.index < n0:
@@ -112,47 +117,76 @@ def _link_compliance(ch: Chain, segs: list[Segment], C: sp.Matrix) -> None:
         for a, u in enumerate(node.frame):
             col = 3 * node.index + a
             if node.link == first.link:
-                own.append((col, a, sp.Rational(node.k, N)))
+                own.append((col, a, Fraction(node.k, N)))
             elif node.prev is not None and node.prev >= n0:
                 far.append((col, (node.rigid - ch.nodes[node.prev].rigid).cross(u), sp.zeros(3, 1)))
             else:
                 assert N == 1  # only a massless link (one segment) carries such loads
                 far.append((col, (node.rigid - root).cross(u), -t.cross(u)))
-    frame = first.ex, first.ey, first.t
-    w = [t.cross(u) for u in frame]
-    G = [[(w[a].T * F * w[b])[0, 0] for b in range(3)] for a in range(3)]
+    # every product in the link's own frame, where F is diagonal: the components of
+    # each moment vector are brought to normal form once (the angles upstream of the
+    # link cancel there), so the products of pairs stay small
+    # (a frame with an unevaluated cos or sin of a fixed angle stays in frame 1: products
+    # of such constants have no unique normal form, and would only grow)
+    axes = first.ex, first.ey, first.t
+    if has_fixed_trig(*axes):
+        basis: tuple[sp.Matrix, ...] = tuple(sp.Matrix(_UNIT[a]) for a in "xyz")
+        Fm = F
+    else:
+        basis = axes
+        Fm = sp.diag(
+            *(sp.Integer(0) if k is None else 1 / k for k in (first.EIx, first.EIy, first.GJ))
+        )
+    pairs = [(i, j, Fm[i, j]) for i in range(3) for j in range(3) if Fm[i, j] != 0]
+
+    def local(v: sp.Matrix) -> list[sp.Expr]:
+        return [simplify((e.T * v)[0, 0]) for e in basis]
+
+    def dot(x: list[sp.Expr], y: list[sp.Expr]) -> sp.Expr:
+        return sum((fij * x[i] * y[j] for i, j, fij in pairs), sp.Integer(0))
+
+    w = [local(t.cross(u)) for u in axes]
     L2, L3 = L**2, L**3
+    # (t x u)^T F (t x v) L^3 in normal form, once per pair of axes: each own-own entry is
+    # a rational multiple of one of them, distributed over its terms (already normal)
+    G = [[simplify(L3 * dot(w[a], w[b])) for b in range(3)] for a in range(3)]
     for i, (ci, ai, ri) in enumerate(own):
         for cj, aj, rj in own[i:]:
+            base = G[ai][aj]
+            if base == 0:
+                continue
             m = min(ri, rj)
             k = ri * rj * m - (ri + rj) * m**2 / 2 + m**3 / 3
-            if G[ai][aj] != 0:
-                C[ci, cj] += k * L3 * G[ai][aj]
-                if ci != cj:
-                    C[cj, ci] = C[ci, cj]
-    FAB = [(F * A, F * B) for _, A, B in far]
-    wF = [w[a].T for a in range(3)]
-    for cj, (FA, FB) in zip((c for c, _, _ in far), FAB):
-        ab = [((wF[a] * FA)[0, 0] * L2, (wF[a] * FB)[0, 0] * L3) for a in range(3)]
+            kk = sp.Rational(k.numerator, k.denominator)
+            e = sp.Add(*(kk * term for term in base.args)) if base.is_Add else kk * base
+            _add(C, ci, cj, e, dirty, clean=True)
+    AB = [(local(A), local(B)) for _, A, B in far]
+    for (cj, _, _), (Aj, Bj) in zip(far, AB):
+        ab = [(simplify(L2 * dot(w[a], Aj)), simplify(L3 * dot(w[a], Bj))) for a in range(3)]
         for ci, ai, ri in own:
             a_, b_ = ab[ai]
-            e = ri**2 / 2 * a_ + ri**3 / 6 * b_
+            e = sp.Rational(ri**2 / 2) * a_ + sp.Rational(ri**3 / 6) * b_
             if e != 0:
-                C[ci, cj] += e
-                C[cj, ci] = C[ci, cj]
-    for i, (ci, Ai, Bi) in enumerate(far):
+                _add(C, ci, cj, e, dirty)
+    for i, (ci, _, _) in enumerate(far):
+        Ai, Bi = AB[i]
         for j in range(i, len(far)):
-            cj, Aj, Bj = far[j]
-            FA, FB = FAB[j]
-            e = (
-                L * (Ai.T * FA)[0, 0]
-                + L2 / 2 * ((Ai.T * FB)[0, 0] + (Bi.T * FA)[0, 0])
-                + L3 / 3 * (Bi.T * FB)[0, 0]
-            )
+            cj = far[j][0]
+            Aj, Bj = AB[j]
+            e = L * dot(Ai, Aj) + L2 / 2 * (dot(Ai, Bj) + dot(Bi, Aj)) + L3 / 3 * dot(Bi, Bj)
             if e != 0:
-                C[ci, cj] += e
-                if ci != cj:
-                    C[cj, ci] = C[ci, cj]
+                _add(C, ci, cj, e, dirty)
+
+
+def _add(
+    C: sp.Matrix, i: int, j: int, e: sp.Expr, dirty: set[tuple[int, int]], clean: bool = False
+) -> None:
+    """``C[i, j] += e`` and its mirror; an entry not known to be in normal form is dirty."""
+    if C[i, j] != 0 or not clean:
+        dirty.add((min(i, j), max(i, j)))
+    C[i, j] += e
+    if i != j:
+        C[j, i] = C[i, j]
 
 
 def relative_compliance(ch: Chain, simplify: Simplify) -> sp.Matrix:
@@ -166,9 +200,12 @@ def relative_compliance(ch: Chain, simplify: Simplify) -> sp.Matrix:
     """
     n = len(ch.nodes)
     C = sp.zeros(3 * n, 3 * n)
+    dirty: set[tuple[int, int]] = set()
     for segs in _links(ch):
-        _link_compliance(ch, segs, C)
-    C = C.applyfunc(simplify)
+        _link_compliance(ch, segs, C, simplify, dirty)
+    for i, j in dirty:
+        C[i, j] = simplify(C[i, j])
+        C[j, i] = C[i, j]
     for node in ch.nodes:
         ax = 3 * node.index + 2
         if any(C[ax, j] != 0 for j in range(3 * n)):

@@ -21,7 +21,7 @@ import sympy as sp
 from . import trig
 from .description import Description, DescriptionError, Fixed, Joint, Link, Quantity
 
-__all__ = ["Segment", "Node", "MassPoint", "Chain", "build_chain"]
+__all__ = ["Segment", "Node", "MassPoint", "Chain", "build_chain", "has_fixed_trig"]
 
 _UNIT = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1)}
 
@@ -33,6 +33,15 @@ def rotation(axis: str, c: sp.Expr, s: sp.Expr) -> sp.Matrix:
     if axis == "y":
         return sp.Matrix([[c, 0, s], [0, 1, 0], [-s, 0, c]])
     return sp.Matrix([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def has_fixed_trig(*vectors: sp.Matrix) -> bool:
+    """Whether a cos or sin of a fixed angle stays unevaluated in ``vectors`` (say of 37 deg).
+
+    Products of such constants have no unique normal form in :mod:`derive.trig`, so
+    the derivation keeps expressions with them in frame 1 instead of projecting them.
+    """
+    return any(v.atoms(sp.cos, sp.sin) for v in vectors)
 
 
 @dataclass(frozen=True)

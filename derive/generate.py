@@ -344,7 +344,9 @@ def specs(model: ChainModel, say: Callable[[str], None]) -> tuple[list[emit.Func
                 f"e0_{s}",
                 f"Static gravity deflection of the {s} subsystem, Eq. (3): -C_e g_e [m].",
                 (inp_th, inp_p),
-                (("e0", mats["e0"]),),
+                (("C", mats["C"]), ("g", mats["g"])),
+                post=(f"out_e0 = -ca.mtimes(out_C, out_g[{bj}:, :])",),
+                returns=(("e0", "out_e0", f"{nb - bj}x1"),),
             ),
             emit.FunctionSpec(
                 f"Y_{s}",

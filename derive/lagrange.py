@@ -146,18 +146,33 @@ class ChainModel:
         return trig.derivative(expr, var, self.pairs)
 
     def jacobian(self, pos: sp.Matrix) -> sp.Matrix:
+        free = pos.free_symbols
         cols = []
         for i, v in enumerate(self.q):
             if i == 0 and self.chain.first_joint_eliminated:
                 axis = sp.Matrix(_axis(self.chain.joint_axes[0]))
                 cols.append(axis.cross(pos))
+            elif not ({v} | self._angle_symbols.get(v, set())) & free:
+                cols.append(sp.zeros(3, 1))  # pos does not depend on v
             else:
                 cols.append(pos.applyfunc(lambda x, v=v: self.diff(x, v)))
         return sp.Matrix.hstack(*cols)
 
     @cached_property
+    def _angle_symbols(self) -> dict[sp.Symbol, set[sp.Symbol]]:
+        """The symbols ``c, s`` a joint angle enters through."""
+        return {pr.angle: {pr.c, pr.s} for pr in self.pairs}
+
+    @cached_property
     def M_full(self) -> sp.Matrix:
         """Inertia matrix M(q), n x n."""
+        try:
+            return self._M_full_in_the_ring()
+        except ValueError:  # a term outside the rational polynomials (a fixed angle's sqrt(3))
+            return self._M_full_as_expressions()
+
+    def _M_full_as_expressions(self) -> sp.Matrix:
+        """M(q) by SymPy expressions and :func:`trig.normal` (any chain)."""
         n = len(self.q)
         M = sp.zeros(n, n)
         for mass, pos, _ in self.positions():
@@ -168,6 +183,60 @@ class ChainModel:
         for i, j in enumerate(self.desc.joints):
             M[i, i] += self.chain.inertia(j)
         return M.applyfunc(self.simplify)
+
+    def _polyform(self, exprs: list[sp.Expr]) -> trig.PolyForm:
+        """The polynomial ring of ``exprs`` (every free symbol a generator)."""
+        syms: set[sp.Symbol] = set()
+        for e in exprs:
+            syms |= e.free_symbols
+        if syms & set(self.joints):
+            raise ValueError("a joint angle outside its pair")
+        return trig.PolyForm(sorted(syms, key=str), self.pairs)
+
+    def _M_full_in_the_ring(self) -> sp.Matrix:
+        """M(q) = sum m J^T J + diag(Ia) in exact polynomial arithmetic (``trig.PolyForm``).
+
+        The same matrix as the expression path (the normal form is unique); each
+        product is a product of sparse polynomials instead of an ``expand``.
+        """
+        n = len(self.q)
+        masses = self.positions()
+        inertias = [self.chain.inertia(j) for j in self.desc.joints]
+        pf = self._polyform(
+            [m for m, _, _ in masses] + [x for _, p, _ in masses for x in p] + inertias
+        )
+        zero = pf.ring.zero
+        M = [[zero] * n for _ in range(n)]
+        first = self.chain.first_joint_eliminated
+        axis = _axis(self.chain.joint_axes[0]) if first else None
+        for mass, pos, _ in masses:
+            P = [pf.poly(x) for x in pos]
+            cols = []
+            for i, v in enumerate(self.q):
+                if i == 0 and axis is not None:
+                    a = axis
+                    cols.append(
+                        [
+                            a[1] * P[2] - a[2] * P[1],
+                            a[2] * P[0] - a[0] * P[2],
+                            a[0] * P[1] - a[1] * P[0],
+                        ]
+                    )
+                else:
+                    cols.append([pf.derivative(x, v) for x in P])
+            live = [i for i in range(n) if any(cols[i])]
+            m = pf.poly(mass)
+            for a_, i in enumerate(live):
+                for j in live[a_:]:
+                    M[i][j] += m * sum((x * y for x, y in zip(cols[i], cols[j])), zero)
+        for i, ia in enumerate(inertias):
+            M[i][i] += pf.poly(ia)
+        out = sp.zeros(n, n)
+        for i in range(n):
+            for j in range(i, n):
+                if M[i][j]:
+                    out[i, j] = out[j, i] = pf.expr(pf.reduce(M[i][j]))
+        return out
 
     @cached_property
     def potential_gravity(self) -> sp.Expr:
@@ -181,6 +250,16 @@ class ChainModel:
     @cached_property
     def g_full(self) -> sp.Matrix:
         """Gravity vector g(q) = dV/dq."""
+        V = self.potential_gravity
+        try:  # exact polynomial arithmetic when V is a rational polynomial (trig.PolyForm)
+            pf = self._polyform([V])
+            P = pf.poly(V)
+            return sp.Matrix([pf.expr(pf.reduce(pf.derivative(P, v))) for v in self.q])
+        except ValueError:
+            return self._g_full_as_expressions()
+
+    def _g_full_as_expressions(self) -> sp.Matrix:
+        """g(q) = dV/dq by SymPy expressions and :func:`trig.normal` (any chain)."""
         V = self.potential_gravity
         return sp.Matrix([self.simplify(self.diff(V, v)) for v in self.q])
 
@@ -304,15 +383,12 @@ class ChainModel:
         e_idx = [i - nj for i in idx if i >= nj]
         C = self.compliance.extract(e_idx, e_idx)
         g = self.g_lin.extract(idx, [0])
-        g2 = g[b.n_joints :, :]
-        # Eq. (3): e0 = -K22^-1 g2 = -C_e g2
-        e0 = (-(C * g2)).applyfunc(self.simplify)
+        # (Eq. (3), e0 = -K22^-1 g2 = -C_e g2, is formed in the generated code)
         W = self.W.extract(list(b.moments), e_idx) if b.moments else sp.zeros(0, len(e_idx))
         return {
             "M": self.M_lin.extract(idx, idx),
             "C": C,
             "g": g,
-            "e0": e0,
             "W": W,
         }
 

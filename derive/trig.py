@@ -12,12 +12,14 @@ the angles: zero tests (the decoupling proofs) are exact.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import sympy as sp
+from sympy.polys.domains import QQ
+from sympy.polys.rings import PolyElement, PolyRing
 
-__all__ = ["TrigPair", "normal", "derivative", "to_trig"]
+__all__ = ["TrigPair", "PolyForm", "normal", "derivative", "to_trig"]
 
 
 @dataclass(frozen=True)
@@ -68,3 +70,65 @@ def to_trig(expr: sp.Expr, pairs: Sequence[TrigPair]) -> sp.Expr:
     return expr.subs(
         {x: f for pr in pairs for x, f in ((pr.c, sp.cos(pr.angle)), (pr.s, sp.sin(pr.angle)))}
     )
+
+
+class PolyForm:
+    """The same normal form in exact sparse polynomial arithmetic (``sympy.polys.rings``).
+
+    For expressions that are polynomials over the rationals in ``symbols`` (the
+    inertia and gravity terms: masses and lengths, the pairs ``c, s``, the
+    coordinates), products and sums in the ring cost a fraction of SymPy's
+    ``expand`` of the same products; :meth:`reduce` applies
+    ``s^2 = 1 - c^2`` and :meth:`expr` gives the SymPy expression, the same
+    one :func:`normal` gives.  :meth:`poly` raises ``ValueError`` for an
+    expression outside the ring (a ``1/EI``, an irrational constant): the
+    caller then uses :func:`normal`.
+    """
+
+    def __init__(self, symbols: Iterable[sp.Symbol], pairs: Sequence[TrigPair]) -> None:
+        self.ring = PolyRing(tuple(symbols), QQ)
+        index = {g: i for i, g in enumerate(self.ring.symbols)}
+        self.pairs = [
+            (index[pr.s], index[pr.c], self.ring.gens[index[pr.c]])
+            for pr in pairs
+            if pr.s in index and pr.c in index
+        ]
+        self.angle = {
+            pr.angle: (self.ring.gens[index[pr.c]], self.ring.gens[index[pr.s]])
+            for pr in pairs
+            if pr.s in index and pr.c in index
+        }
+        self.gen = dict(zip(self.ring.symbols, self.ring.gens))
+
+    def poly(self, expr: sp.Expr) -> PolyElement:
+        """``expr`` as an element of the ring (``ValueError`` when it is not one)."""
+        return self.ring.from_expr(expr)
+
+    def derivative(self, p: PolyElement, var: sp.Symbol) -> PolyElement:
+        """d p / d var, a joint angle through its pair (as :func:`derivative`)."""
+        if var in self.angle:
+            c, s = self.angle[var]
+            return -s * p.diff(c) + c * p.diff(s)
+        if var in self.gen:
+            return p.diff(self.gen[var])
+        return self.ring.zero
+
+    def reduce(self, p: PolyElement) -> PolyElement:
+        """The representative with every ``s_k`` of degree at most one."""
+        if not any(m[i] >= 2 for m in p.itermonoms() for i, _, _ in self.pairs):
+            return p
+        one = self.ring.one
+        out = self.ring.zero
+        for monom, coeff in p.iterterms():
+            m = list(monom)
+            factor = one
+            for i, _, c in self.pairs:
+                if m[i] >= 2:
+                    factor = factor * (one - c**2) ** (m[i] // 2)
+                    m[i] %= 2
+            out += self.ring({tuple(m): coeff}) * factor
+        return out
+
+    def expr(self, p: PolyElement) -> sp.Expr:
+        """The SymPy expression of a reduced ring element."""
+        return p.as_expr()

@@ -1199,12 +1199,6 @@ def _g_horizontal_g() -> ca.SX:
     return out
 
 
-def _e0_horizontal_e0() -> ca.SX:
-    """The 3x1 matrix of e0_horizontal_e0 (its common subexpressions x0, ...)."""
-    out = ca.SX(3, 1)
-    return out
-
-
 def _Y_horizontal_W(theta: ca.SX, p: ca.SX) -> ca.SX:
     """The 3x3 matrix of Y_horizontal_W (its common subexpressions x0, ...)."""
     theta3 = theta[2]
@@ -1392,95 +1386,6 @@ def _g_vertical_g(theta: ca.SX, p: ca.SX) -> ca.SX:
     out[3, 0] = -x1 - x2 - x3
     out[4, 0] = -x6 - x7 - x8 - x9
     out[5, 0] = g*m4*s_theta2*s_theta3*s_theta4 - x10 - x11 - x12
-    return out
-
-
-def _e0_vertical_e0(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 3x1 matrix of e0_vertical_e0 (its common subexpressions x0, ...)."""
-    theta2 = theta[1]
-    theta3 = theta[2]
-    theta4 = theta[3]
-    c_theta2 = ca.cos(theta2)
-    s_theta2 = ca.sin(theta2)
-    c_theta3 = ca.cos(theta3)
-    s_theta3 = ca.sin(theta3)
-    c_theta4 = ca.cos(theta4)
-    s_theta4 = ca.sin(theta4)
-    l2 = p[0]
-    l3 = p[1]
-    EI2 = p[2]
-    EI3 = p[3]
-    m2 = p[6]
-    m3 = p[7]
-    l4 = p[17]
-    EI4 = p[18]
-    m4 = p[20]
-    g = p[23]
-    x0 = 1/EI2
-    x1 = s_theta2*x0
-    x2 = m2*x1
-    x3 = g/3
-    x4 = l2**3*x3
-    x5 = x1*x4
-    x6 = g/2
-    x7 = l2**2*x6
-    x8 = l3*x7
-    x9 = c_theta2*s_theta3
-    x10 = m3*x0
-    x11 = m4*x9
-    x12 = x0*x11
-    x13 = x1*x8
-    x14 = m3*x13
-    x15 = m4*x13
-    x16 = l4*x7
-    x17 = m4*s_theta4
-    x18 = c_theta2*c_theta3*x17
-    x19 = m4*x1
-    x20 = x16*x19
-    x21 = s_theta3*s_theta4
-    x22 = 1/EI3
-    x23 = m3*x22
-    x24 = l3**3*x3
-    x25 = x23*x24
-    x26 = x22*x24
-    x27 = c_theta3*s_theta2
-    x28 = m4*x27
-    x29 = l3**2
-    x30 = x29*x9
-    x31 = g*l2
-    x32 = x10*x31
-    x33 = x29*x31
-    x34 = m3*x1
-    x35 = c_theta3*x33
-    x36 = x0*x31
-    x37 = l3*l4
-    x38 = x12*x31
-    x39 = x37*x38
-    x40 = c_theta3*x31
-    x41 = x19*x40
-    x42 = x37*x41
-    x43 = x19*x21*x31
-    x44 = l4*x6
-    x45 = x29*x44
-    x46 = x22*x45
-    x47 = x11*x22
-    x48 = x45*x47
-    x49 = x22*x28
-    x50 = x45*x49
-    x51 = s_theta2*s_theta3*x17
-    x52 = x23*x44
-    x53 = l4**3*x3/EI4
-    x54 = c_theta4*x53
-    x55 = l4**2
-    x56 = x18*x55
-    x57 = c_theta4*x55
-    x58 = g*l3
-    x59 = x22*x58
-    x60 = x57*x58
-    out = ca.SX(3, 1)
-    out[0, 0] = c_theta3*c_theta4*x20 + c_theta3*x14 + c_theta3*x15 + c_theta4*x12*x16 + m3*x5 + m4*x5 + x0*x16*x18 + x10*x8*x9 + x12*x8 + x2*x4 - x20*x21
-    out[1, 0] = c_theta4*x39 + c_theta4*x42 + c_theta4*x48 + c_theta4*x50 + x11*x26 + x12*x33 + x14 + x15 + x18*x36*x37 + x18*x46 + x19*x35 + x2*x8 + x25*x27 + x25*x9 + x26*x28 + x30*x32 + x34*x35 - x37*x43 - x46*x51
-    out[2, 0] = x11*x54 + x16*x2 + x16*x34 + x18*x53 + x20 + x27*x29*x52 + x28*x54 + x30*x52 + x32*x37*x9 + x34*x37*x40 + x36*x56 + x38*x57 + x39 + x41*x57 + x42 - x43*x55 + x47*x60 + x48 + x49*x60 + x50 - x51*x53 - x51*x55*x59 + x56*x59
     return out
 
 
@@ -1791,7 +1696,9 @@ def e0_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_e0 = _e0_horizontal_e0()
+    out_C = _K_horizontal_C(theta, p)
+    out_g = _g_horizontal_g()
+    out_e0 = -ca.mtimes(out_C, out_g[1:, :])
     return ca.Function("e0_horizontal", [theta, p], [out_e0], ["theta", "p"], ["e0"])
 
 
@@ -1887,7 +1794,9 @@ def e0_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_e0 = _e0_vertical_e0(theta, p)
+    out_C = _K_vertical_C(p)
+    out_g = _g_vertical_g(theta, p)
+    out_e0 = -ca.mtimes(out_C, out_g[3:, :])
     return ca.Function("e0_vertical", [theta, p], [out_e0], ["theta", "p"], ["e0"])
 
 

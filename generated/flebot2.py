@@ -623,12 +623,6 @@ def _g_horizontal_g() -> ca.SX:
     return out
 
 
-def _e0_horizontal_e0() -> ca.SX:
-    """The 2x1 matrix of e0_horizontal_e0 (its common subexpressions x0, ...)."""
-    out = ca.SX(2, 1)
-    return out
-
-
 def _Y_horizontal_W(theta: ca.SX, p: ca.SX) -> ca.SX:
     """The 2x2 matrix of Y_horizontal_W (its common subexpressions x0, ...)."""
     theta3 = theta[2]
@@ -723,39 +717,6 @@ def _g_vertical_g(theta: ca.SX, p: ca.SX) -> ca.SX:
     out[1, 0] = -x5
     out[2, 0] = -x1 - x2
     out[3, 0] = -x3 - x4
-    return out
-
-
-def _e0_vertical_e0(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 2x1 matrix of e0_vertical_e0 (its common subexpressions x0, ...)."""
-    theta2 = theta[1]
-    theta3 = theta[2]
-    c_theta2 = ca.cos(theta2)
-    s_theta2 = ca.sin(theta2)
-    c_theta3 = ca.cos(theta3)
-    s_theta3 = ca.sin(theta3)
-    l2 = p[0]
-    l3 = p[1]
-    EI2 = p[2]
-    EI3 = p[3]
-    m2 = p[6]
-    m3 = p[7]
-    g = p[17]
-    x0 = 1/EI2
-    x1 = s_theta2*x0
-    x2 = m2*x1
-    x3 = g/3
-    x4 = l2**3*x3
-    x5 = m3*x1
-    x6 = g*l2**2*l3/2
-    x7 = c_theta2*m3*s_theta3
-    x8 = x0*x7
-    x9 = x5*x6
-    x10 = l3**3*x3/EI3
-    x11 = g*l2*l3**2
-    out = ca.SX(2, 1)
-    out[0, 0] = c_theta3*x9 + x2*x4 + x4*x5 + x6*x8
-    out[1, 0] = c_theta3*m3*s_theta2*x10 + c_theta3*x11*x5 + x10*x7 + x11*x8 + x2*x6 + x9
     return out
 
 
@@ -1062,7 +1023,9 @@ def e0_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_e0 = _e0_horizontal_e0()
+    out_C = _K_horizontal_C(theta, p)
+    out_g = _g_horizontal_g()
+    out_e0 = -ca.mtimes(out_C, out_g[1:, :])
     return ca.Function("e0_horizontal", [theta, p], [out_e0], ["theta", "p"], ["e0"])
 
 
@@ -1158,7 +1121,9 @@ def e0_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_e0 = _e0_vertical_e0(theta, p)
+    out_C = _K_vertical_C(p)
+    out_g = _g_vertical_g(theta, p)
+    out_e0 = -ca.mtimes(out_C, out_g[2:, :])
     return ca.Function("e0_vertical", [theta, p], [out_e0], ["theta", "p"], ["e0"])
 
 

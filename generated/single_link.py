@@ -1304,12 +1304,6 @@ def _g_horizontal_g() -> ca.SX:
     return out
 
 
-def _e0_horizontal_e0() -> ca.SX:
-    """The 12x1 matrix of e0_horizontal_e0 (its common subexpressions x0, ...)."""
-    out = ca.SX(12, 1)
-    return out
-
-
 def _Y_horizontal_W(p: ca.SX) -> ca.SX:
     """The 1x12 matrix of Y_horizontal_W (its common subexpressions x0, ...)."""
     L = p[0]
@@ -1621,7 +1615,9 @@ def e0_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 1)
     p = ca.SX.sym("p", 6)
-    out_e0 = _e0_horizontal_e0()
+    out_C = _K_horizontal_C(p)
+    out_g = _g_horizontal_g()
+    out_e0 = -ca.mtimes(out_C, out_g[1:, :])
     return ca.Function("e0_horizontal", [theta, p], [out_e0], ["theta", "p"], ["e0"])
 
 

@@ -237,7 +237,7 @@ tip_mass = "mt"
 
 
 @pytest.mark.parametrize("which", ["flebot2", "arm3", "crane_jib", "mixed"])
-def test_closed_form_compliance_equals_the_sum_over_segments(which, tmp_path):
+def test_closed_form_compliance_equals_the_sum_over_segments(which, tmp_path, derive_pkg):
     """The per-link closed form of the compliance is the unit-load sum over every segment.
 
     ``beams.relative_compliance`` integrates each link at once (the loads of the link's
@@ -295,3 +295,32 @@ def test_single_link_compliance_is_the_cantilever_influence_table():
             si, sj = sorted((ca_["node"] * values["L"] / N, cb["node"] * values["L"] / N))
             expected[a, b] = si**2 * (3 * sj - si) / (6 * values["EI"])
     np.testing.assert_allclose(C, expected, rtol=1e-13, atol=0)
+
+
+@pytest.mark.parametrize("which", ["flebot2", "arm3", "crane_jib", "mixed"])
+def test_polynomial_ring_path_equals_the_expression_path(which, tmp_path, derive_pkg):
+    """M(q) and g(q) in exact sparse polynomial arithmetic are SymPy's expand-and-reduce.
+
+    ``ChainModel.M_full`` and ``g_full`` take the ring path (``trig.PolyForm``) when every
+    term is a rational polynomial; the expression path (``trig.normal`` of SymPy sums)
+    serves any chain.  The normal form is unique, so both must give the same
+    expressions, entry by entry.  ("mixed" has fixed rotations of 90 and 30 degrees:
+    its sqrt(3)/2 keeps it on the expression path, which must then be what M_full is.)
+    """
+    _sympy()
+    from derive.description import load_description
+    from derive.lagrange import ChainModel
+
+    if which == "mixed":
+        path = tmp_path / "mixed.toml"
+        path.write_text(_MIXED_CHAIN, encoding="utf-8")
+    elif which == "crane_jib":
+        path = ROOT / "tests" / "data" / "crane_jib.toml"
+    else:
+        path = ROOT / "robots" / f"{which}.toml"
+    model = ChainModel(load_description(path))
+    assert model.M_full == model._M_full_as_expressions()
+    assert model.g_full == model._g_full_as_expressions()
+    if which == "mixed":
+        with pytest.raises(ValueError):
+            model._M_full_in_the_ring()
