@@ -23,6 +23,7 @@ adds its commands' options next to their handlers (``register``):
 * :mod:`~flexmodel.face.cli.observe` -- ``observe``;
 * :mod:`~flexmodel.face.cli.outputs` -- ``reproduce``, ``figures``, ``export``, ``bench``;
 * :mod:`~flexmodel.face.cli.explore` -- ``explore`` (the browser explorer);
+* :mod:`~flexmodel.face.cli.messages` -- CasADi's C++ warnings, each text once per run;
 
 and :mod:`~flexmodel.face.cli.common` holds the shared options, the parsing of
 option values and the one output path (JSON or text).  The commands parse,
@@ -32,6 +33,7 @@ call the library and print; the defaults of their options are the library's.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import warnings
 from collections.abc import Sequence
@@ -46,6 +48,7 @@ from flexmodel.face.cli import (
     identify,
     info,
     loop,
+    messages,
     observe,
     outputs,
     shaper,
@@ -154,9 +157,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"flexmodel {args.command}: warning: {message}", file=sys.stderr)
 
     try:
-        with warnings.catch_warnings():
+        # CasADi's C++ warnings reach sys.stderr (messages.CasadiWarnings): once each too
+        stderr = messages.CasadiWarnings(sys.stderr, lambda text: show(f"CasADi: {text}"))
+        with warnings.catch_warnings(), contextlib.redirect_stderr(stderr):
             warnings.showwarning = show
-            return int(args.func(args, model))
+            try:
+                return int(args.func(args, model))
+            finally:
+                stderr.flush()
     except FlexmodelError as exc:
         print(f"flexmodel {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -53,6 +53,7 @@ __all__ = [
     "plane",
     "config",
     "angles_json",
+    "degrees",
     "where",
     "pair",
     "floats",
@@ -233,10 +234,29 @@ def config(args: argparse.Namespace, model: Model, sub: Subsystem) -> dict[str, 
     return out
 
 
+def degrees(rad: float) -> float:
+    """The angle ``rad`` [rad] in degrees as the user wrote it: the shortest decimal that converts to it.
+
+    ``math.degrees(math.radians(30))`` is 29.999999999999996; the option said 30,
+    and 30 is the shortest decimal whose ``math.radians`` is ``rad``, so 30 is
+    what the JSON echoes (an angle computed, not given, keeps its digits: the
+    17-digit fallback is ``math.degrees`` itself).
+    """
+    deg = math.degrees(rad)
+    for digits in range(1, 17):
+        short = float(f"{deg:.{digits}g}")
+        if math.radians(short) == rad:
+            return short
+    return deg
+
+
 def angles_json(model: Model, config: dict[str, float]) -> dict[str, float]:
-    """``<joint>_deg`` for the model's configuration variables and any joint given."""
+    """``<joint>_deg`` for the model's configuration variables and any joint given.
+
+    The angles are those the options gave (:func:`degrees`: 30, not 29.999999999999996).
+    """
     keys = [j for j in model.joints if j in model.configuration or j in config]
-    return {f"{j}_deg": math.degrees(config.get(j, 0.0)) for j in keys}
+    return {f"{j}_deg": degrees(config.get(j, 0.0)) for j in keys}
 
 
 def where(model: Model, config: dict[str, float]) -> str:

@@ -61,7 +61,7 @@ def _cmd_observe(args: argparse.Namespace, model: Model) -> int:
     out: dict[str, Any] = {
         "model": model.name,
         "subsystem": sub.name,
-        "configuration_deg": {j: math.degrees(v) for j, v in config.items()},
+        "configuration_deg": {j: C.degrees(v) for j, v in config.items()},
         **observe(sub, args.sensor, config, params),
     }
 

@@ -174,6 +174,11 @@ def _add_export(subparsers: C.Subparsers, model: Model) -> None:
 
 
 def _cmd_export(args: argparse.Namespace, model: Model) -> int:
+    if args.set:  # parsed by the shared options; an export has no parameter values to set
+        raise ConfigurationError(
+            "--set does not apply to export: every exported Function takes the parameters "
+            "as its input p (metadata.json names its entries)"
+        )
     formats = C.given(formats=tuple(args.format) if args.format else None)
     paths = export.export_model(model, Path(args.out), **formats)
     out = {"model": model.name, "files": [str(p) for p in paths]}
@@ -206,6 +211,11 @@ def _add_bench(subparsers: C.Subparsers, model: Model) -> None:
 
 
 def _cmd_bench(args: argparse.Namespace, model: Model) -> int:
+    if args.model != C.DEFAULT_MODEL:
+        raise ConfigurationError(
+            f"bench measures the paper's model {C.DEFAULT_MODEL}; --model {args.model} "
+            "does not apply"
+        )
     res = bench.run(repeats=args.repeats, quick=args.quick)
     print(bench.main_json(res) if args.json else bench.report(res))  # its own JSON layout
     return 0

@@ -53,14 +53,14 @@ def _add_simulate(subparsers: C.Subparsers, model: Model) -> None:
         "--noise", action="append", type=float, metavar="SD",
         help="lqg: noise standard deviation per sample of each --sensor, in order [its unit]",
     )  # fmt: skip
-    p.add_argument("--seed", type=int, default=0, help="lqg: seed of the measurement noise")
+    p.add_argument("--seed", type=int, default=None, help="lqg: seed of the measurement noise (default 0)")
     p.add_argument("--schedule", action="store_true", help="gains scheduled on the configuration")
     p.add_argument("--shaper", choices=shaping.SHAPER_TYPES)
     p.add_argument(
         "--vtol",
         type=float,
-        default=shaping.DEFAULT_VTOL,
-        help="tolerable vibration of the shaper [-]",
+        default=None,
+        help=f"tolerable vibration of the --shaper [-] (default {shaping.DEFAULT_VTOL:g})",
     )
     p.add_argument("--initial", action="append", metavar="NAME=VALUE", help="a coordinate [rad, m]")
     p.add_argument("--gravity-deflection", action="store_true", help="start at e0 (Eq. 3)")
@@ -94,8 +94,10 @@ def _add_simulate(subparsers: C.Subparsers, model: Model) -> None:
 def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
     if args.law == "lqg":
         return _cmd_lqg(args, model)
-    if args.sensor or args.noise:
-        raise ConfigurationError("--sensor and --noise go with --law lqg")
+    if args.sensor or args.noise or args.seed is not None:
+        raise ConfigurationError("--sensor, --noise and --seed go with --law lqg")
+    if args.vtol is not None and args.shaper is None:
+        raise ConfigurationError("--vtol is the tolerable vibration of a --shaper: give one")
     params = C.params(args, model)
     plot = C.plot_file(args.plot)
     first = model.joints[0]
@@ -165,7 +167,8 @@ def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
     run = dynamics.simulate_scenario(
         model, args.duration, args.dt, start, end, law=args.law, step=step,
         move_time=move_time, schedule=args.schedule, plane=plane, shaper=args.shaper,
-        vtol=args.vtol, params=params, initial=initial, weights=weights,
+        vtol=shaping.DEFAULT_VTOL if args.vtol is None else args.vtol, params=params,
+        initial=initial, weights=weights,
         control_period=args.control_period,
         gravity_compensation=not args.no_gravity_compensation,
         gravity_deflection=args.gravity_deflection, rtol=args.rtol, atol=args.atol,
@@ -226,11 +229,15 @@ def _cmd_lqg(args: argparse.Namespace, model: Model) -> int:
         )
     if not args.sensor:
         raise ConfigurationError("--law lqg needs at least one --sensor SPEC")
-    for opt in ("shaper", "start", "end", "control_period", "schedule"):
+    # every option of the other laws: refused here rather than parsed and ignored
+    for opt in ("shaper", "vtol", "start", "end", "control_period", "schedule", "initial",
+                "gravity_deflection", "no_gravity_compensation", "move_time", "bryson",
+                "vary", "fix", "plot"):  # fmt: skip
         if getattr(args, opt) not in (None, False):
+            name = {"start": "from", "end": "to"}.get(opt, opt).replace("_", "-")
             raise ConfigurationError(
-                f"--{opt.replace('_', '-')} does not go with --law lqg (the law and the filter "
-                "run at --dt, at the joint angles given)"
+                f"--{name} does not go with --law lqg (the law and the filter run at --dt, "
+                "from rest at the joint angles given, on the nominal LQ weights)"
             )
     outputs, sensors = of.sensor_outputs(sub, args.sensor, params)
     if args.noise and len(args.noise) != len(sensors):
@@ -248,7 +255,7 @@ def _cmd_lqg(args: argparse.Namespace, model: Model) -> int:
     step = math.radians(check_angle(f"--{first}-step", args.first_step, "deg"))
     cmp = of.compare_lqg(
         model, args.duration, args.dt, start, outputs, sd, params=params, step=step,
-        seed=args.seed, rtol=args.rtol, atol=args.atol,
+        seed=0 if args.seed is None else args.seed, rtol=args.rtol, atol=args.atol,
     )  # fmt: skip
     run, full = cmp["lqg"], cmp["lqr"]
     res = run.result
@@ -259,7 +266,7 @@ def _cmd_lqg(args: argparse.Namespace, model: Model) -> int:
         "law": "lqg",
         "sensors": [s.spec for s in sensors],
         "noise_sd": list(sd),
-        "seed": args.seed,
+        "seed": 0 if args.seed is None else args.seed,
         "t": res.t,
         "q": {c: res.q[:, i] for i, c in enumerate(model.coordinates)},
         "q_full_state_lqr": {c: full.q[:, i] for i, c in enumerate(model.coordinates)},
@@ -274,7 +281,7 @@ def _cmd_lqg(args: argparse.Namespace, model: Model) -> int:
     }
 
     def text() -> Iterator[str]:
-        yield (f"{model.name}: lqg ({', '.join(s.spec for s in sensors)}, seed {args.seed}) "
+        yield (f"{model.name}: lqg ({', '.join(s.spec for s in sensors)}, seed {out['seed']}) "
                f"against full-state lqr, {len(res.t)} samples")  # fmt: skip
         yield (f"{first} error at the end: lqg {cmp['final_error_lqg_rad']:.3e} rad, "
                f"lqr {cmp['final_error_lqr_rad']:.3e} rad; RMS difference "
