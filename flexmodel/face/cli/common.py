@@ -202,6 +202,11 @@ def plane(args: argparse.Namespace, model: Model) -> Plane:
         if not sep:
             raise ConfigurationError(f"--fix expects JOINT=DEG, got {item!r}")
         name = name.strip()
+        if name not in model.configuration:  # it would change nothing: refused, not ignored
+            raise ConfigurationError(
+                f"--fix {name}: the configuration of model {model.name} is "
+                f"{', '.join(model.configuration) or 'empty'}; {name} is not one of its angles"
+            )
         fix[name] = math.radians(check_angle(f"--fix {name}", text, "deg"))
     vary = getattr(args, "vary", None)
     if vary is None:

@@ -276,6 +276,12 @@ def _cmd_subspace(args: argparse.Namespace, model: Model) -> int:
     if len(plane.vary) != 2:
         raise ConfigurationError("controllable subspaces need a plane of two joint angles")
     a, b = plane.vary
+    for j in model.joints:
+        if j not in plane.vary and getattr(args, f"joint_{j}", None) is not None:
+            raise ConfigurationError(
+                f"--{j} is not an angle of the plane ({a}, {b}): the other joints are fixed "
+                "with --fix JOINT=DEG"
+            )
     vals = []
     for j in (a, b):
         v = getattr(args, f"joint_{j}", None)
@@ -356,7 +362,8 @@ def _cmd_crossings(args: argparse.Namespace, model: Model) -> int:
     )
     ka, kb = (f"{n}_deg" for n in plane.vary)
     rows = [{ka: math.degrees(c.a), kb: math.degrees(c.b), "mode": c.mode, "s": c.s} for c in cr]
-    out = {"from_deg": list(a), "to_deg": list(b), "crossings": rows, **note}
+    out = {"subsystem": sub.name, "plane": list(plane.vary), "from_deg": list(a),
+           "to_deg": list(b), "crossings": rows, **note}  # fmt: skip
 
     def text() -> Iterator[str]:
         if note:
