@@ -119,7 +119,7 @@ class Runner:
         if facet == "stdout":
             return code, out.replace(str(folder), "")
         if facet == "progress":
-            return code, any(self.progress)
+            return code, tuple(self.progress)
         if facet == "stderr":
             return code, bool(err.strip())
         raise AssertionError(facet)
@@ -210,9 +210,21 @@ MOVE = ["--from=-10,41", "--to=-8,43", *RUN]
 
 
 @pytest.mark.slow
-def test_simulate_options(run):
+def test_simulate_options(run, monkeypatch):
+    """(``--quiet``: a run this short shows no progress either way, so its facet is the
+    ``progress`` argument that reaches :func:`~flexmodel.dynamics.simulate_nonlinear`:
+    None, shown for a long run, or False.)"""
+    from flexmodel.dynamics import scenarios
+
+    integrate = scenarios.simulate_nonlinear
+
+    def spy(*a: Any, **kw: Any) -> Any:
+        run.progress.append(kw.get("progress"))
+        return integrate(*a, **kw)
+
+    monkeypatch.setattr(scenarios, "simulate_nonlinear", spy)
     sim = ["simulate", *S, *RUN]
-    lqr = ["simulate", "--law", "lqr", *S, *RUN]
+    lqr = ["simulate", "--law", "lqr", "--theta1-step", "5", *S, *RUN]  # a step to shape
     check_table(run, "simulate", sim, {
         "--from": (["simulate", "--from=-10,41", "--to=-8,43", *RUN],
                    ["simulate", "--from=-12,41", "--to=-8,43", *RUN]),
@@ -228,15 +240,15 @@ def test_simulate_options(run):
         "--seed": ["simulate", "--seed", "3", *S, *RUN],
         "--schedule": (["simulate", "--law", "lqr", "--schedule", *MOVE],
                        ["simulate", "--law", "lqr", *MOVE]),
-        "--shaper": ["simulate", "--shaper", "zv", *S, *RUN],
-        "--vtol": (["simulate", "--shaper", "zv", "--vtol", "0.2", *S, *RUN],
-                   ["simulate", "--shaper", "zv", *S, *RUN]),
+        "--shaper": (["simulate", "--shaper", "zv", *lqr[1:]], lqr),
+        "--vtol": (["simulate", "--shaper", "ei", "--vtol", "0.2", *lqr[1:]],  # (zv has none)
+                   ["simulate", "--shaper", "ei", *lqr[1:]]),
         "--initial": ["simulate", "--initial", "w3=0.001", *S, *RUN],
         "--gravity-deflection": ["simulate", "--gravity-deflection", *S, *RUN],
         "--no-gravity-compensation": (["simulate", "--no-gravity-compensation", *lqr[1:]],
                                       lqr),
         "--move-time": ["simulate", *S, *RUN[:-3], "0.08", "--json"],
-        "--control-period": (["simulate", "--control-period", "0.01", *lqr[1:]], lqr),
+        "--control-period": (["simulate", "--control-period", "0.04", *lqr[1:]], lqr),
         "--duration": ["simulate", *S, "--duration", "0.12", *RUN[2:]],
         "--dt": ["simulate", *S, "--duration", "0.1", "--dt", "0.025", *RUN[4:]],
         "--rtol": ["simulate", "--rtol", "1e-4", *S, *RUN],

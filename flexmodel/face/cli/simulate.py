@@ -38,8 +38,8 @@ def _add_simulate(subparsers: C.Subparsers, model: Model) -> None:
     p.add_argument("--to", dest="end", metavar="A,B", help="end of the move [deg]")
     C.add_joints(p, model)
     p.add_argument(
-        f"--{model.joints[0]}-step", dest="first_step", type=float, default=math.degrees(_STEP),
-        metavar="DEG", help=f"step of {model.joints[0]} [deg]",
+        f"--{model.joints[0]}-step", dest="first_step", type=float, default=None,
+        metavar="DEG", help=f"step of {model.joints[0]} [deg] (default {math.degrees(_STEP):g})",
     )  # fmt: skip
     p.add_argument(
         "--law", choices=(*dynamics.SCENARIO_LAWS, "lqg"), default=dynamics.DEFAULT_SCENARIO_LAW
@@ -132,7 +132,7 @@ def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
         for j in joints_given:
             cfg[j] = math.radians(check_angle(f"--{j}", getattr(args, f"joint_{j}"), "deg"))
         start = end = model.theta(cfg)
-    step = math.radians(check_angle(f"--{first}-step", args.first_step, "deg"))
+    step = _first_step(args, first)
     initial = C.assignments(args.initial, "--initial")
     for name in initial:
         if name in model.joints and (moving or name in joints_given):
@@ -150,6 +150,7 @@ def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
             f"--move-time {move_time:g} s is longer than --duration {duration:g} s: the move "
             "would not end within the simulation"
         )
+    _check_law_options(args, model, moving)
     # The law's options, checked in the CLI's words (simulate_scenario checks them too,
     # in its own) once the library has accepted the move (a move of no time first).
     if args.law in closedloop.LAWS and move_time > 0:
@@ -216,6 +217,42 @@ def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
     return C.emit(args, out, text)
 
 
+def _first_step(args: argparse.Namespace, first: str) -> float:
+    """The step of the first joint [rad] (``--<first>-step``, default the library's)."""
+    deg = math.degrees(_STEP) if args.first_step is None else args.first_step
+    return math.radians(check_angle(f"--{first}-step", deg, "deg"))
+
+
+def _check_law_options(args: argparse.Namespace, model: Model, moving: bool) -> None:
+    """Refuse the options the chosen law does not use (rather than parse and ignore them)."""
+    if args.law not in closedloop.LAWS:
+        for opt, name in (("shaper", "--shaper"), ("schedule", "--schedule"),
+                          ("control_period", "--control-period")):  # fmt: skip
+            if getattr(args, opt) not in (None, False):
+                raise ConfigurationError(
+                    f"{name} acts on the sampled law of --law {' or '.join(closedloop.LAWS)}; "
+                    f"--law {args.law} has none"
+                )
+    cp, dt = args.control_period, args.dt
+    if cp is not None and cp != 0 and dt is not None and math.isfinite(cp) and dt > 0:
+        k = round(cp / dt)
+        if k < 1 or abs(k * dt - cp) > 1e-9 * cp:  # the library would round it to k dt
+            raise ConfigurationError(
+                f"--control-period {cp:g} s must be 0 (a continuous law) or a whole multiple "
+                f"of --dt {dt:g} s: the law is sampled on the output grid"
+            )
+    if args.law == "none":
+        given = [n for n, v in ((f"--{model.joints[0]}-step", args.first_step),
+                                ("--move-time", args.move_time)) if v is not None]  # fmt: skip
+        if moving:
+            given.append("--from/--to")
+        if given:
+            raise ConfigurationError(
+                f"{given[0]} sets a move or a step, and --law none frees every joint (it "
+                "follows none): start from the joint angles or --initial"
+            )
+
+
 def _cmd_lqg(args: argparse.Namespace, model: Model) -> int:
     """``--law lqg``: the LQR on the Kalman estimate, against full-state LQR."""
     from flexmodel.dynamics import output_feedback as of
@@ -252,7 +289,7 @@ def _cmd_lqg(args: argparse.Namespace, model: Model) -> int:
         if getattr(args, f"joint_{j}", None) is not None:
             cfg[j] = math.radians(check_angle(f"--{j}", getattr(args, f"joint_{j}"), "deg"))
     start = model.theta(cfg)
-    step = math.radians(check_angle(f"--{first}-step", args.first_step, "deg"))
+    step = _first_step(args, first)
     cmp = of.compare_lqg(
         model, args.duration, args.dt, start, outputs, sd, params=params, step=step,
         seed=0 if args.seed is None else args.seed, rtol=args.rtol, atol=args.atol,
