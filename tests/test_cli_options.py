@@ -41,10 +41,12 @@ TINY = """
 name = "tiny"
 [parameters]
 J = { value = 0.1, unit = "kg m^2", doc = "hub inertia" }
+K = { value = 5.0, unit = "N m s/rad", doc = "servo gain" }
 [[chain]]
 joint = "q1"
 axis = "z"
 inertia = "J"
+servo_gain = "K"
 [[chain]]
 link = "arm"
 length = 0.5
