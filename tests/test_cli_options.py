@@ -352,17 +352,31 @@ def test_export_and_derive_options(run, tmp_path):
 
 
 @pytest.mark.slow
-def test_sweep_options(run):
+def test_sweep_options(run, monkeypatch):
+    """The sweep's results are its files (results.csv, manifest.json: compared); its JSON
+    summary counts the warm starts (``--cold``).  (``--serial``: starting a Dask cluster
+    costs seconds, so its facet is the ``distributed`` argument that reaches
+    :func:`flexmodel.studies.sweep`, which then runs serially all the same.)"""
+    import flexmodel.studies as studies
+
+    real = studies.sweep
+
+    def spy(*a: Any, **kw: Any) -> Any:
+        run.progress.append(("distributed", kw["distributed"]))
+        return real(*a, **{**kw, "distributed": False})
+
+    monkeypatch.setattr(studies, "sweep", spy)
     sw = ["sweep", "--vary", "m3=0.1:0.2:2", "--at", "10,20", "--out", "sw", "--serial",
           "--quiet", "--json"]  # fmt: skip
     check_table(run, "sweep", sw, {
         "--vary": ["sweep", "--vary", "m3=0.1:0.3:2", *sw[3:]],
         "--at": ["sweep", *sw[1:3], "--at", "-10,41", *sw[5:]],
-        "--scheduler": [*sw, "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "1"],
-        "--scheduler-timeout": [*sw, "--scheduler-timeout", "-1"],
-        "--workers": [*sw, "--workers", "0"],
-        "--serial": (["sweep", *sw[1:7], "--quiet", "--json"],
-                     ["sweep", *sw[1:7], "--quiet", "--json", "--workers", "1"]),
+        # with --serial the Dask options are refused (test_cli_inputs: an unreachable
+        # --scheduler is named with its timeout, a worker count < 1 refused)
+        "--scheduler": [*sw, "--scheduler", "tcp://127.0.0.1:9"],
+        "--scheduler-timeout": [*sw, "--scheduler-timeout", "5"],
+        "--workers": [*sw, "--workers", "2"],
+        "--serial": ["sweep", *sw[1:7], "--quiet", "--json"],
         "--cold": [*sw, "--cold"],
         "--step": [*sw, "--step", "1"],
         "--out": ["sweep", *sw[1:5], "--out", "sw2", *sw[7:]],
@@ -370,23 +384,38 @@ def test_sweep_options(run):
         "--subsystem": [*sw, "--subsystem", "vertical"],
         "--set": [*sw, "--set", "EI2=20"],
         "--model": [*sw, "--model", "arm3"],
-    }, {"--quiet": "progress", "--out": "files", "--set": "files"}, "json")  # fmt: skip
+    }, {"--quiet": "progress", "--serial": "progress"}, "files")  # fmt: skip
 
 
-@pytest.mark.slow
-def test_design_options(run):
-    de = ["design", "--keep-clear=-10,41", "--vary", "m3=0.1:0.3", "--grid", "2", "--quiet",
-          "--json"]  # fmt: skip
+def test_design_options_plumbing(run, monkeypatch):
+    """A plumbing test: a design (an optimisation verified by tracing the lines afresh)
+    costs seconds a run, so :func:`flexmodel.studies.design_clearance` is replaced by a
+    recorder of its arguments (the facet compared), which answers the real design of the
+    first call for every call."""
+    import flexmodel.studies as studies
+
+    real, result = studies.design_clearance, []
+
+    def fake(sub: Any, keep: Any, bounds: Any, margin: Any, params: Any, plane: Any,
+             grid: Any = None, progress: bool = False) -> Any:  # fmt: skip
+        run.progress.append((sub.model.name, sub.name, [tuple(k) for k in keep], dict(bounds),
+                             margin, params.EI2, plane.vary, grid, progress))  # fmt: skip
+        if not result:
+            result.append(real(sub, keep, bounds, margin, params, plane, grid=0))
+        return result[0]
+
+    monkeypatch.setattr(studies, "design_clearance", fake)
+    de = ["design", "--keep-clear=-10,41", "--vary", "m3=0.1:0.3", "--quiet", "--json"]
     check_table(run, "design", de, {
         "--keep-clear": ["design", "--keep-clear=-20,41", *de[2:]],
         "--vary": ["design", de[1], "--vary", "m3=0.1:0.2", *de[4:]],
         "--margin": [*de, "--margin", "1"],
-        "--grid": [*de[:4], "--grid", "3", *de[6:]],
-        "--quiet": [*de[:6], "--json"],
+        "--grid": [*de, "--grid", "3"],
+        "--quiet": [*de[:4], "--json"],
         "--subsystem": [*de, "--subsystem", "vertical"],
         "--set": [*de, "--set", "EI2=20"],
         "--model": [*de, "--model", "arm3"],
-    }, {"--quiet": "progress"}, "json")  # fmt: skip
+    }, {}, "progress")  # fmt: skip
 
 
 # ---------------------------------------------------------------------------

@@ -49,7 +49,7 @@ def _add_sweep(subparsers: C.Subparsers, model: Model) -> None:
         help="an existing Dask scheduler, [tcp://]HOST:PORT",
     )  # fmt: skip
     p.add_argument(
-        "--scheduler-timeout", type=float, default=_SWEEP_TIMEOUT, metavar="S",
+        "--scheduler-timeout", type=float, default=None, metavar="S",
         help=f"how long to wait for --scheduler to answer [s] (default {_SWEEP_TIMEOUT:g})",
     )  # fmt: skip
     p.add_argument(
@@ -85,15 +85,24 @@ def _cmd_sweep(args: argparse.Namespace, model: Model) -> int:
         check_integer(args.workers, "--workers", low=1)
     if args.scheduler is not None:
         sweeps.check_scheduler_address(args.scheduler)
-    if not (math.isfinite(args.scheduler_timeout) and args.scheduler_timeout > 0):
+    timeout = _SWEEP_TIMEOUT if args.scheduler_timeout is None else args.scheduler_timeout
+    if not (math.isfinite(timeout) and timeout > 0):
+        raise ConfigurationError(f"--scheduler-timeout must be > 0 [s], got {timeout:g}")
+    if args.serial:  # no Dask: its options would be parsed and ignored
+        for name, value in (("--scheduler", args.scheduler), ("--workers", args.workers),
+                            ("--scheduler-timeout", args.scheduler_timeout)):  # fmt: skip
+            if value is not None:
+                raise ConfigurationError(f"--serial runs without Dask: {name} does not apply")
+    if args.scheduler_timeout is not None and args.scheduler is None:
         raise ConfigurationError(
-            f"--scheduler-timeout must be > 0 [s], got {args.scheduler_timeout:g}"
+            "--scheduler-timeout is how long to wait for --scheduler: give one (a local "
+            "cluster is started, not waited for)"
         )
     C.check_out(args.out)
     res = studies.sweep(
         model, vary, at, args.subsystem, scheduler=args.scheduler, workers=args.workers,
         warm=not args.cold, distributed=not args.serial, progress=not args.quiet,
-        step_deg=args.step, params=params, scheduler_timeout=args.scheduler_timeout,
+        step_deg=args.step, params=params, scheduler_timeout=timeout,
     )  # fmt: skip
     out = C.writable_dir(args.out)
     paths = sweeps.write_outputs(res, out, model.plane().vary)
