@@ -526,8 +526,8 @@ def test_angles_echoed_as_given(capsys, command):
     argv = [command, *extra, "--theta1", "30", "--theta2", "-10", "--theta3", "41", "--json"]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
-    angles = out.get("configuration_deg") or {k[:-4]: v for k, v in out.items() if k.endswith("_deg")}
+    angles = out.get("configuration_deg") or {
+        k[:-4]: v for k, v in out.items() if k.endswith("_deg")
+    }
     assert angles == {"theta1": 30, "theta2": -10, "theta3": 41}
     assert all(repr(v) in ("30.0", "-10.0", "41.0") for v in angles.values())
-
-

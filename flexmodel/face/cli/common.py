@@ -246,6 +246,16 @@ def degrees(rad: float) -> float:
     and 30 is the shortest decimal whose ``math.radians`` is ``rad``, so 30 is
     what the JSON echoes (an angle computed, not given, keeps its digits: the
     17-digit fallback is ``math.degrees`` itself).
+
+    Parameters
+    ----------
+    rad : float
+        An angle [rad], from an option's degrees through ``math.radians``.
+
+    Returns
+    -------
+    float
+        The angle [deg].
     """
     deg = math.degrees(rad)
     for digits in range(1, 17):

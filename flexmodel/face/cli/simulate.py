@@ -53,7 +53,9 @@ def _add_simulate(subparsers: C.Subparsers, model: Model) -> None:
         "--noise", action="append", type=float, metavar="SD",
         help="lqg: noise standard deviation per sample of each --sensor, in order [its unit]",
     )  # fmt: skip
-    p.add_argument("--seed", type=int, default=None, help="lqg: seed of the measurement noise (default 0)")
+    p.add_argument(
+        "--seed", type=int, default=None, help="lqg: seed of the measurement noise (default 0)"
+    )
     p.add_argument("--schedule", action="store_true", help="gains scheduled on the configuration")
     p.add_argument("--shaper", choices=shaping.SHAPER_TYPES)
     p.add_argument(
