@@ -85,6 +85,7 @@ class Runner:
 
     def __init__(self, root: Path, capsys: Any, monkeypatch: Any) -> None:
         self.root, self.capsys, self.k = root, capsys, 0
+        self.cache: dict[tuple[str, ...], tuple[Any, ...]] = {}
         self.progress: list[bool] = []
         seen = self.progress
         init, timed = progress.Progress.__init__, progress.Timed.__init__
@@ -102,16 +103,21 @@ class Runner:
         self.monkeypatch = monkeypatch
 
     def __call__(self, argv: list[str], facet: str) -> Any:
-        self.k += 1
-        folder = self.root / f"run{self.k}"
-        folder.mkdir()
-        self.monkeypatch.chdir(folder)
-        self.progress.clear()
-        try:
-            code = main(argv)
-        except SystemExit as exc:
-            code = int(exc.code or 0)
-        out, err = self.capsys.readouterr()
+        """The exit status and the outcome's ``facet`` (None on failure); each argv runs once."""
+        key = tuple(argv)
+        if key not in self.cache:
+            self.k += 1
+            folder = self.root / f"run{self.k}"
+            folder.mkdir()
+            self.monkeypatch.chdir(folder)
+            self.progress.clear()
+            try:
+                code = main(argv)
+            except SystemExit as exc:
+                code = int(exc.code or 0)
+            out, err = self.capsys.readouterr()
+            self.cache[key] = (code, out, err, folder, tuple(self.progress))
+        code, out, err, folder, seen = self.cache[key]
         if code != 0:
             return code, None
         if facet == "json":
@@ -121,7 +127,7 @@ class Runner:
         if facet == "stdout":
             return code, out.replace(str(folder), "")
         if facet == "progress":
-            return code, tuple(self.progress)
+            return code, seen
         if facet == "stderr":
             return code, bool(err.strip())
         raise AssertionError(facet)
@@ -367,7 +373,7 @@ def test_sweep_options(run, monkeypatch):
 
     monkeypatch.setattr(studies, "sweep", spy)
     sw = ["sweep", "--vary", "m3=0.1:0.2:2", "--at", "10,20", "--out", "sw", "--serial",
-          "--quiet", "--json"]  # fmt: skip
+          "--quiet", "--step", "2", "--json"]  # fmt: skip
     check_table(run, "sweep", sw, {
         "--vary": ["sweep", "--vary", "m3=0.1:0.3:2", *sw[3:]],
         "--at": ["sweep", *sw[1:3], "--at", "-10,41", *sw[5:]],
@@ -376,11 +382,11 @@ def test_sweep_options(run, monkeypatch):
         "--scheduler": [*sw, "--scheduler", "tcp://127.0.0.1:9"],
         "--scheduler-timeout": [*sw, "--scheduler-timeout", "5"],
         "--workers": [*sw, "--workers", "2"],
-        "--serial": ["sweep", *sw[1:7], "--quiet", "--json"],
+        "--serial": ["sweep", *sw[1:7], *sw[8:]],
         "--cold": [*sw, "--cold"],
-        "--step": [*sw, "--step", "1"],
+        "--step": [*sw[:-3], "--step", "1", "--json"],
         "--out": ["sweep", *sw[1:5], "--out", "sw2", *sw[7:]],
-        "--quiet": ["sweep", *sw[1:8], "--json"],
+        "--quiet": ["sweep", *sw[1:8], *sw[9:]],
         "--subsystem": [*sw, "--subsystem", "vertical"],
         "--set": [*sw, "--set", "EI2=20"],
         "--model": [*sw, "--model", "arm3"],
