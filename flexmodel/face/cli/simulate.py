@@ -38,8 +38,8 @@ def _add_simulate(subparsers: C.Subparsers, model: Model) -> None:
     p.add_argument("--to", dest="end", metavar="A,B", help="end of the move [deg]")
     C.add_joints(p, model)
     p.add_argument(
-        f"--{model.joints[0]}-step", dest="first_step", type=float, default=math.degrees(_STEP),
-        metavar="DEG", help=f"step of {model.joints[0]} [deg]",
+        f"--{model.joints[0]}-step", dest="first_step", type=float, default=None,
+        metavar="DEG", help=f"step of {model.joints[0]} [deg] (default {math.degrees(_STEP):g})",
     )  # fmt: skip
     p.add_argument(
         "--law", choices=(*dynamics.SCENARIO_LAWS, "lqg"), default=dynamics.DEFAULT_SCENARIO_LAW
@@ -53,14 +53,16 @@ def _add_simulate(subparsers: C.Subparsers, model: Model) -> None:
         "--noise", action="append", type=float, metavar="SD",
         help="lqg: noise standard deviation per sample of each --sensor, in order [its unit]",
     )  # fmt: skip
-    p.add_argument("--seed", type=int, default=0, help="lqg: seed of the measurement noise")
+    p.add_argument(
+        "--seed", type=int, default=None, help="lqg: seed of the measurement noise (default 0)"
+    )
     p.add_argument("--schedule", action="store_true", help="gains scheduled on the configuration")
     p.add_argument("--shaper", choices=shaping.SHAPER_TYPES)
     p.add_argument(
         "--vtol",
         type=float,
-        default=shaping.DEFAULT_VTOL,
-        help="tolerable vibration of the shaper [-]",
+        default=None,
+        help=f"tolerable vibration of the --shaper [-] (default {shaping.DEFAULT_VTOL:g})",
     )
     p.add_argument("--initial", action="append", metavar="NAME=VALUE", help="a coordinate [rad, m]")
     p.add_argument("--gravity-deflection", action="store_true", help="start at e0 (Eq. 3)")
@@ -94,8 +96,10 @@ def _add_simulate(subparsers: C.Subparsers, model: Model) -> None:
 def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
     if args.law == "lqg":
         return _cmd_lqg(args, model)
-    if args.sensor or args.noise:
-        raise ConfigurationError("--sensor and --noise go with --law lqg")
+    if args.sensor or args.noise or args.seed is not None:
+        raise ConfigurationError("--sensor, --noise and --seed go with --law lqg")
+    if args.vtol is not None and args.shaper is None:
+        raise ConfigurationError("--vtol is the tolerable vibration of a --shaper: give one")
     params = C.params(args, model)
     plot = C.plot_file(args.plot)
     first = model.joints[0]
@@ -130,7 +134,7 @@ def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
         for j in joints_given:
             cfg[j] = math.radians(check_angle(f"--{j}", getattr(args, f"joint_{j}"), "deg"))
         start = end = model.theta(cfg)
-    step = math.radians(check_angle(f"--{first}-step", args.first_step, "deg"))
+    step = _first_step(args, first)
     initial = C.assignments(args.initial, "--initial")
     for name in initial:
         if name in model.joints and (moving or name in joints_given):
@@ -148,6 +152,7 @@ def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
             f"--move-time {move_time:g} s is longer than --duration {duration:g} s: the move "
             "would not end within the simulation"
         )
+    _check_law_options(args, model, moving)
     # The law's options, checked in the CLI's words (simulate_scenario checks them too,
     # in its own) once the library has accepted the move (a move of no time first).
     if args.law in closedloop.LAWS and move_time > 0:
@@ -165,7 +170,8 @@ def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
     run = dynamics.simulate_scenario(
         model, args.duration, args.dt, start, end, law=args.law, step=step,
         move_time=move_time, schedule=args.schedule, plane=plane, shaper=args.shaper,
-        vtol=args.vtol, params=params, initial=initial, weights=weights,
+        vtol=shaping.DEFAULT_VTOL if args.vtol is None else args.vtol, params=params,
+        initial=initial, weights=weights,
         control_period=args.control_period,
         gravity_compensation=not args.no_gravity_compensation,
         gravity_deflection=args.gravity_deflection, rtol=args.rtol, atol=args.atol,
@@ -213,6 +219,42 @@ def _cmd_simulate(args: argparse.Namespace, model: Model) -> int:
     return C.emit(args, out, text)
 
 
+def _first_step(args: argparse.Namespace, first: str) -> float:
+    """The step of the first joint [rad] (``--<first>-step``, default the library's)."""
+    deg = math.degrees(_STEP) if args.first_step is None else args.first_step
+    return math.radians(check_angle(f"--{first}-step", deg, "deg"))
+
+
+def _check_law_options(args: argparse.Namespace, model: Model, moving: bool) -> None:
+    """Refuse the options the chosen law does not use (rather than parse and ignore them)."""
+    if args.law not in closedloop.LAWS:
+        for opt, name in (("shaper", "--shaper"), ("schedule", "--schedule"),
+                          ("control_period", "--control-period")):  # fmt: skip
+            if getattr(args, opt) not in (None, False):
+                raise ConfigurationError(
+                    f"{name} acts on the sampled law of --law {' or '.join(closedloop.LAWS)}; "
+                    f"--law {args.law} has none"
+                )
+    cp, dt = args.control_period, args.dt
+    if cp is not None and cp != 0 and dt is not None and math.isfinite(cp) and dt > 0:
+        k = round(cp / dt)
+        if k < 1 or abs(k * dt - cp) > 1e-9 * cp:  # the library would round it to k dt
+            raise ConfigurationError(
+                f"--control-period {cp:g} s must be 0 (a continuous law) or a whole multiple "
+                f"of --dt {dt:g} s: the law is sampled on the output grid"
+            )
+    if args.law == "none":
+        given = [n for n, v in ((f"--{model.joints[0]}-step", args.first_step),
+                                ("--move-time", args.move_time)) if v is not None]  # fmt: skip
+        if moving:
+            given.append("--from/--to")
+        if given:
+            raise ConfigurationError(
+                f"{given[0]} sets a move or a step, and --law none frees every joint (it "
+                "follows none): start from the joint angles or --initial"
+            )
+
+
 def _cmd_lqg(args: argparse.Namespace, model: Model) -> int:
     """``--law lqg``: the LQR on the Kalman estimate, against full-state LQR."""
     from flexmodel.dynamics import output_feedback as of
@@ -226,11 +268,15 @@ def _cmd_lqg(args: argparse.Namespace, model: Model) -> int:
         )
     if not args.sensor:
         raise ConfigurationError("--law lqg needs at least one --sensor SPEC")
-    for opt in ("shaper", "start", "end", "control_period", "schedule"):
+    # every option of the other laws: refused here rather than parsed and ignored
+    for opt in ("shaper", "vtol", "start", "end", "control_period", "schedule", "initial",
+                "gravity_deflection", "no_gravity_compensation", "move_time", "bryson",
+                "vary", "fix", "plot"):  # fmt: skip
         if getattr(args, opt) not in (None, False):
+            name = {"start": "from", "end": "to"}.get(opt, opt).replace("_", "-")
             raise ConfigurationError(
-                f"--{opt.replace('_', '-')} does not go with --law lqg (the law and the filter "
-                "run at --dt, at the joint angles given)"
+                f"--{name} does not go with --law lqg (the law and the filter run at --dt, "
+                "from rest at the joint angles given, on the nominal LQ weights)"
             )
     outputs, sensors = of.sensor_outputs(sub, args.sensor, params)
     if args.noise and len(args.noise) != len(sensors):
@@ -245,10 +291,10 @@ def _cmd_lqg(args: argparse.Namespace, model: Model) -> int:
         if getattr(args, f"joint_{j}", None) is not None:
             cfg[j] = math.radians(check_angle(f"--{j}", getattr(args, f"joint_{j}"), "deg"))
     start = model.theta(cfg)
-    step = math.radians(check_angle(f"--{first}-step", args.first_step, "deg"))
+    step = _first_step(args, first)
     cmp = of.compare_lqg(
         model, args.duration, args.dt, start, outputs, sd, params=params, step=step,
-        seed=args.seed, rtol=args.rtol, atol=args.atol,
+        seed=0 if args.seed is None else args.seed, rtol=args.rtol, atol=args.atol,
     )  # fmt: skip
     run, full = cmp["lqg"], cmp["lqr"]
     res = run.result
@@ -259,7 +305,7 @@ def _cmd_lqg(args: argparse.Namespace, model: Model) -> int:
         "law": "lqg",
         "sensors": [s.spec for s in sensors],
         "noise_sd": list(sd),
-        "seed": args.seed,
+        "seed": 0 if args.seed is None else args.seed,
         "t": res.t,
         "q": {c: res.q[:, i] for i, c in enumerate(model.coordinates)},
         "q_full_state_lqr": {c: full.q[:, i] for i, c in enumerate(model.coordinates)},
@@ -274,7 +320,7 @@ def _cmd_lqg(args: argparse.Namespace, model: Model) -> int:
     }
 
     def text() -> Iterator[str]:
-        yield (f"{model.name}: lqg ({', '.join(s.spec for s in sensors)}, seed {args.seed}) "
+        yield (f"{model.name}: lqg ({', '.join(s.spec for s in sensors)}, seed {out['seed']}) "
                f"against full-state lqr, {len(res.t)} samples")  # fmt: skip
         yield (f"{first} error at the end: lqg {cmp['final_error_lqg_rad']:.3e} rad, "
                f"lqr {cmp['final_error_lqr_rad']:.3e} rad; RMS difference "
