@@ -25,8 +25,9 @@ mode exactly where the mode is uncontrollable from that joint (one input).
 
 The observability matrix (:func:`observability_matrix`) of the servo-loop
 plant of Eq. (13), ``x = [q; q']``,
-``A = [[0, I], [-M^-1 K, -M^-1 L Lambda L^T]]`` and
-``C = [Cq - Ca M^-1 K, Cv - Ca M^-1 L Lambda L^T]`` (the accelerations
+``A = [[0, I], [-M^-1 K, -M^-1 (L Lambda L^T + D)]]`` (:func:`servo_plant`,
+with the subsystem's modal damping ``D``, zero in the paper) and
+``C = [Cq - Ca M^-1 K, Cv - Ca M^-1 (L Lambda L^T + D)]`` (the accelerations
 eliminated), is ``O = [C; C A^; ...; C A^(2 nq - 1)]`` with ``A^ = A /
 omega_ref`` (the time scaling of the controllability analysis,
 ``omega_ref = sqrt(trace(S K22) / m)``).  Its singular values are reported
@@ -71,6 +72,7 @@ from flexmodel.core.sensors import (
     parse_sensors,
     sensor_rows,
 )
+from flexmodel.core.servo_loop import servo_loop
 from flexmodel.numerics.continuation import CurveSystem, wrap
 
 __all__ = [
@@ -226,9 +228,19 @@ def servo_plant(
     """The servo-loop plant of Eq. (13) with the sensors as outputs, ``x = [q; q']``.
 
     ``x' = A x + B u``, ``y = C x + D u`` with ``u = theta_c'`` the velocity command
-    [rad/s], ``A = [[0, I], [-M^-1 K, -M^-1 L Lambda L^T]]``, ``B = [0; M^-1 L Lambda]``,
-    ``C = [Cq - Ca M^-1 K, Cv - Ca M^-1 L Lambda L^T]``, ``D = Ca M^-1 L Lambda`` (the
-    accelerations eliminated) and ``R = diag(noise_sd^2)``.
+    [rad/s]: ``(A, B)`` are :func:`flexmodel.core.servo_loop.servo_loop` (the one source
+    of Eq. (13), also under the design plant :func:`flexmodel.control.design_plant`),
+    ``C = [Cq, Cv] + Ca A_2``, ``D = Ca B_2`` (the accelerations eliminated through the
+    ``q''`` rows ``A_2``, ``B_2``) and ``R = diag(noise_sd^2)``.
+
+    The plant carries the subsystem's modal damping (``model.subsystem(name,
+    damping_ratio)``), as the design plant does: it is the plant the Kalman filter of
+    :mod:`flexmodel.control.estimation` runs on (there the design plant's ``(A, B)``
+    with these sensor rows), so its numbers are the filter's.  The per-mode verdict
+    (:func:`modal_observability`, on the undamped clamped shapes, which a modal damping
+    ``D22 = 2 zeta M22 sqrtm(M22^-1 K22)`` shares) does not depend on the damping; the
+    singular values of :func:`observability_matrix` do.  Without a damping ratio (the
+    paper) there is none.
 
     Parameters
     ----------
@@ -249,22 +261,20 @@ def servo_plant(
     Raises
     ------
     ConfigurationError
-        If a joint has no servo gain, or a spec or the configuration is invalid.
+        If a joint has no servo gain, or a spec or the configuration is invalid, or
+        with a damping ratio and more than two elastic coordinates (as
+        :func:`flexmodel.core.servo_loop.servo_loop_function`).
     """
     sens = parse_sensors(sensors, sub.model)
-    mats = sub.matrices(config, params)
-    M, K, L = mats["M"], mats["K"], mats["L"]
-    lam = np.asarray(sub.servo_gains(sub.model.pvec(params)), dtype=float).ravel()
-    D = L @ np.diag(lam) @ L.T
-    nq = M.shape[0]
-    MK, MD, MB = np.linalg.solve(M, K), np.linalg.solve(M, D), np.linalg.solve(M, L * lam)
-    A = np.block([[np.zeros((nq, nq)), np.eye(nq)], [-MK, -MD]])
+    A, B = servo_loop(sub, config, params)
+    nq = len(sub.coordinates)
     Cq, Cv, Ca = (np.array(r) for r in zip(*(sensor_rows(sub, s, config, params) for s in sens)))
+    # y = Cq q + Cv q' + Ca q'', and q'' is the lower half of x' = A x + B u
     return {
         "A": A,
-        "B": np.vstack([np.zeros((nq, len(lam))), MB]),
-        "C": np.hstack([Cq - Ca @ MK, Cv - Ca @ MD]),
-        "D": Ca @ MB,
+        "B": B,
+        "C": np.hstack([Cq, Cv]) + Ca @ A[nq:],
+        "D": Ca @ B[nq:],
         "R": noise_covariance(sens),
     }
 

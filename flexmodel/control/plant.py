@@ -6,7 +6,10 @@ The design plant (fixed so that every number is comparable)::
     u' = v                                                   the command as a state
     x = [q; q'; u],   x' = A x + B v
 
-(``n = 2 nq + nj`` states: 7 for the horizontal subsystem).  The laws designed
+(``n = 2 nq + nj`` states: 7 for the horizontal subsystem).  The servo loop of
+Eq. (13), with the subsystem's modal damping, is
+:func:`flexmodel.core.servo_loop.servo_loop_function`, the one source of it;
+this plant only adds the command as a state.  The laws designed
 on it are in :mod:`flexmodel.control.lq` (the unrestricted optimum) and
 :mod:`flexmodel.control.structured_law` (Eq. 14 of the FLEBOT II paper).
 """
@@ -21,6 +24,7 @@ import numpy as np
 
 from flexmodel.core.model import Config, Subsystem
 from flexmodel.core.params import Parameters
+from flexmodel.core.servo_loop import servo_loop_function
 
 __all__ = [
     "plant_function",
@@ -34,6 +38,9 @@ __all__ = [
 def plant_function(sub: Subsystem) -> ca.Function:
     """CasADi Function (theta, p) -> (A, B) of the design plant of ``sub``.
 
+    ``A = [[A_s, B_s], [0, 0]]``, ``B = [0; I]`` with ``(A_s, B_s)`` the servo-loop
+    plant of :func:`flexmodel.core.servo_loop.servo_loop_function` (with the modal damping).
+
     Parameters
     ----------
     sub : Subsystem
@@ -43,26 +50,17 @@ def plant_function(sub: Subsystem) -> ca.Function:
     -------
     casadi.Function
         ``(theta [rad], p) -> (A, B)``.
+
+    Raises
+    ------
+    ConfigurationError
+        As :func:`flexmodel.core.servo_loop.servo_loop_function`.
     """
     theta = ca.SX.sym("theta", len(sub.model.joints))
     p = ca.SX.sym("p", len(sub.model.Params.NAMES))
     nq, nj = len(sub.coordinates), sub.n_joints
-    M = sub.M(theta, p)
-    K = sub.K(theta, p)
-    L = ca.SX(sub.L)
-    Lam = ca.diag(sub.servo_gains(p))
-    D = L @ Lam @ L.T
-    b = sub.blocks(theta, p)
-    D22 = sub.damping_matrix(b["M22"], b["K22"])
-    Dfull = D + ca.diagcat(ca.SX(nj, nj), D22)
-    Minv = ca.inv_minor(M) if nq <= 4 else ca.inv(M)
-    A = ca.blockcat(
-        [
-            [ca.SX(nq, nq), ca.SX.eye(nq), ca.SX(nq, nj)],
-            [-Minv @ K, -Minv @ Dfull, Minv @ L @ Lam],
-            [ca.SX(nj, nq), ca.SX(nj, nq), ca.SX(nj, nj)],
-        ]
-    )
+    Aq, Bq = servo_loop_function(sub)(theta, p)
+    A = ca.blockcat([[Aq, Bq], [ca.SX(nj, 2 * nq), ca.SX(nj, nj)]])
     B = ca.vertcat(ca.SX(2 * nq, nj), ca.SX.eye(nj))
     return ca.Function(f"design_plant_{sub.name}", [theta, p], [A, B], ["theta", "p"], ["A", "B"])
 

@@ -1,7 +1,8 @@
 """The model layer: what a robot is at run time.
 
-`Model`, `Subsystem`, `Plane`, loading and caching of generated modules, parameters, the
-generated modules' metadata schema, errors, input validation and progress reporting.
+`Model`, `Subsystem`, `Plane`, the servo-loop plant of Eq. (13), loading and caching of
+generated modules, parameters, the generated modules' metadata schema, errors, input
+validation and progress reporting.
 
 May import: `flexmodel.generated`, `flexmodel.derive` (to derive a description on load);
 nothing else of flexmodel.
@@ -60,6 +61,10 @@ from flexmodel.core.sensors import (
     parse_sensors,
     sensor_rows,
 )
+from flexmodel.core.servo_loop import (
+    servo_loop,
+    servo_loop_function,
+)
 from flexmodel.core.util import (
     cache_dir,
     jsonable,
@@ -115,6 +120,8 @@ __all__ = [
     "Subsystem",
     "Modes",
     "Config",
+    "servo_loop",
+    "servo_loop_function",
     "load_model",
     "shipped_models",
     "jsonable",
