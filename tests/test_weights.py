@@ -238,3 +238,22 @@ def test_plumbing_closed_loop_weights_follow_the_parameters():
     loop = closed_loop(sub, cfg, par)
     np.testing.assert_array_equal(loop.weights.Q, default_weights(sub, par).Q)
     assert not np.array_equal(loop.weights.Q, default_weights(sub).Q)
+
+
+def test_the_reference_frequency_follows_a_parameter_change():
+    """arm3 has no [bryson] table: ``de`` is ``e`` times the lowest clamped frequency at the
+    zero configuration, computed once per parameter values.  Asked again after a stiffness
+    change (and then back), the scale is that of the parameters of the call, not a stale one."""
+    model = fm.load_model("arm3")
+    sub = model.subsystem("vertical")
+    zero = dict.fromkeys(sub.configuration, 0.0)
+    stiff = model.Params().with_values({"EI2": 4.0 * model.Params().EI2})
+    for par in (None, stiff, None, stiff):
+        s = bryson_scales(sub, par)
+        np.testing.assert_allclose(s["de"], s["e"] * _lowest_clamped(sub, zero, par), rtol=1e-10)
+    assert bryson_scales(sub, stiff)["de"][0] != bryson_scales(sub)["de"][0]
+    # a new Subsystem object of the same model and name shares the value
+    np.testing.assert_array_equal(
+        bryson_scales(model.subsystem("vertical", 0.02), stiff)["de"],
+        bryson_scales(sub, stiff)["de"],
+    )

@@ -14,7 +14,8 @@ dtheta    rad/s     1.0, every joint rate
 de        m/s       ``e`` of the coordinate times the subsystem's lowest
                     clamped frequency at its reference configuration (every
                     configuration angle 0) [rad/s]: the rate of a vibration
-                    of amplitude ``e`` in the slowest mode
+                    of amplitude ``e`` in the slowest mode (computed once per
+                    subsystem and parameter values)
 u         rad/s     1.0, every velocity command
 v         rad/s^2   10.0, every command rate
 ========  ========  ==========================================================
@@ -44,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from flexmodel.core.errors import ConfigurationError, ParameterError
-from flexmodel.core.model import Subsystem
+from flexmodel.core.model import Model, Subsystem
 from flexmodel.core.params import Parameters
 
 __all__ = [
@@ -156,6 +157,29 @@ def _check_overrides(overrides: Mapping[str, float]) -> dict[str, float]:
     return out
 
 
+#: (model, subsystem name, parameter vector) -> reference frequency [rad/s].
+_REFERENCE_FREQUENCY: dict[tuple[Model, str, tuple[float, ...]], float] = {}
+
+
+def _reference_frequency(sub: Subsystem, params: Parameters | None) -> float:
+    """The lowest clamped frequency of ``sub`` at its reference configuration [rad/s].
+
+    Cached per model, subsystem and parameter values (the whole vector, so a changed
+    parameter is a new entry; the damping ratio does not enter the undamped modes):
+    :func:`default_weights` asks for it on every design of a robot without a
+    ``[bryson]`` table.
+    """
+    key = (sub.model, sub.name, tuple(float(v) for v in sub.model.pvec(params)))
+    omega = _REFERENCE_FREQUENCY.get(key)
+    if omega is None:
+        zero = dict.fromkeys(sub.configuration, 0.0)
+        omega = float(np.min(sub.modes(sub.theta(zero), params).clamped_rad_s))
+        if len(_REFERENCE_FREQUENCY) >= 256:
+            _REFERENCE_FREQUENCY.clear()
+        _REFERENCE_FREQUENCY[key] = omega
+    return omega
+
+
 def bryson_scales(
     sub: Subsystem,
     params: Parameters | None = None,
@@ -197,9 +221,7 @@ def bryson_scales(
     if "de" in given:
         de = np.full(m, given["de"])
     elif m:
-        zero = dict.fromkeys(sub.configuration, 0.0)
-        omega = float(np.min(sub.modes(sub.theta(zero), params).clamped_rad_s))
-        de = e * omega
+        de = e * _reference_frequency(sub, params)
     else:
         de = np.zeros(0)
     out["e"], out["de"] = e, de
