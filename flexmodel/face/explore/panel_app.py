@@ -132,14 +132,16 @@ class Explorer:
         sub = state.sub
         model = state.model
         self.w_model = pn.widgets.Select(
-            name="model", options=list(shipped_models()) if model.name in shipped_models()
+            label="model", options=list(shipped_models()) if model.name in shipped_models()
             else [model.name], value=model.name,
         )  # fmt: skip
         self.w_sub = pn.widgets.Select(
-            name="subsystem", options=list(model.subsystem_names), value=state.subsystem
+            label="subsystem", options=list(model.subsystem_names), value=state.subsystem
         )
         self.w_angles = {
-            j: pn.widgets.FloatSlider(name=f"{j} [deg]", start=-180.0, end=180.0, step=0.1, value=v)
+            j: pn.widgets.FloatSlider(
+                label=f"{j} [deg]", start=-180.0, end=180.0, step=0.1, value=v
+            )
             for j, v in state.angles_deg.items()
         }
         params = state.parameters
@@ -147,15 +149,15 @@ class Explorer:
         for k in model.Params.NAMES:
             lo, hi = parameter_range(params, k)
             self.w_params[k] = pn.widgets.FloatSlider(
-                name=f"{k} [{model.Params.UNITS[k]}]", start=lo, end=hi,
+                label=f"{k} [{model.Params.UNITS[k]}]", start=lo, end=hi,
                 step=(hi - lo) / 200, value=getattr(params, k), format="0[.]0000",
             )  # fmt: skip
         from flexmodel.control.loop import LAWS
         from flexmodel.shaping import SHAPER_TYPES
 
-        self.w_law = pn.widgets.Select(name="control law", options=list(LAWS), value=state.law)
+        self.w_law = pn.widgets.Select(label="control law", options=list(LAWS), value=state.law)
         self.w_shaper = pn.widgets.Select(
-            name="shaper type", options=list(SHAPER_TYPES), value=state.shaper
+            label="shaper type", options=list(SHAPER_TYPES), value=state.shaper
         )
         self.numbers_pane = pn.pane.HTML("", sizing_mode="stretch_width", name="numbers")
         self.status = pn.pane.Markdown("", name="status")
