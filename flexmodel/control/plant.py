@@ -129,7 +129,7 @@ def design_statespace(sub: Subsystem, config: Config, params: Parameters | None 
     elastic) [rad, m], then their rates ``d<q>``, then the velocity commands
     ``u_<joint>`` [rad/s]; inputs ``v_<joint>``, the command rates
     [rad/s^2]; outputs the states.  (The torque plant,
-    :meth:`flexmodel.core.model.Subsystem.to_statespace`, has states
+    :meth:`flexmodel.core.Subsystem.to_statespace`, has states
     ``[d<e>; <e>]`` of the elastic coordinates only and inputs ``tau_<joint>``.)
 
     Parameters

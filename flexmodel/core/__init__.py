@@ -31,10 +31,7 @@ from flexmodel.core.metadata import (
     read_metadata,
 )
 from flexmodel.core.model import (
-    Config,
     Model,
-    Modes,
-    Subsystem,
 )
 from flexmodel.core.params import (
     DECADES,
@@ -64,6 +61,11 @@ from flexmodel.core.sensors import (
 from flexmodel.core.servo_loop import (
     servo_loop,
     servo_loop_function,
+)
+from flexmodel.core.subsystem import (
+    Config,
+    Modes,
+    Subsystem,
 )
 from flexmodel.core.util import (
     cache_dir,

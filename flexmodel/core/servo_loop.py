@@ -24,8 +24,8 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from flexmodel.core.model import Config, Subsystem
 from flexmodel.core.params import Parameters
+from flexmodel.core.subsystem import Config, Subsystem
 
 __all__ = [
     "servo_loop_function",
