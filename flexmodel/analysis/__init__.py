@@ -42,24 +42,33 @@ from flexmodel.analysis.observability import (
     unobservable_set_points,
 )
 from flexmodel.analysis.sensitivity import frequency_sensitivities, line_sensitivity
-from flexmodel.analysis.singular import (
+from flexmodel.analysis.singular_cuts import (
     AXIS_REL_TOL,
-    DEFAULT_MODES,
     FREQ_TOL,
     RATIO_TOL,
-    LabelledSystem,
     SingularPoint,
     VerificationError,
-    clear_cache,
+    roots_on_cut,
+    singular_points,
+    verify_point,
+)
+from flexmodel.analysis.singular_summaries import (
     controllability_number,
-    labelled_system,
     min_ratio,
     root_sensitivity,
+)
+from flexmodel.analysis.singular_system import (
+    DEFAULT_MODES,
+    LabelledSystem,
+    eigen_residual,
+    labelled_system,
     select_modes,
+    singular_plane,
+)
+from flexmodel.analysis.singular_trace import (
+    clear_cache,
     singular_lines,
-    singular_points,
     trace_line,
-    verify_point,
 )
 from flexmodel.analysis.workspace import (
     Crossing,
@@ -109,6 +118,7 @@ __all__ = [
     "LabelledSystem",
     "labelled_system",
     "verify_point",
+    "roots_on_cut",
     "singular_points",
     "singular_lines",
     "trace_line",
@@ -118,6 +128,8 @@ __all__ = [
     "clear_cache",
     "DEFAULT_MODES",
     "select_modes",
+    "eigen_residual",
+    "singular_plane",
     "tip_position",
     "inverse_kinematics",
     "cartesian_lines",
