@@ -8,20 +8,29 @@ May import: `flexmodel.control`, `flexmodel.shaping`, `flexmodel.analysis`,
 `flexmodel.numerics`, `flexmodel.core`.
 """
 
+from flexmodel.dynamics.full_plant import (
+    JOINT_MODES,
+    design_state,
+    joint_modes,
+    law_reference,
+    plant_ode,
+    servo_ode,
+)
+from flexmodel.dynamics.law_gains import (
+    Gains,
+    fixed_gains,
+    scheduled_gains,
+)
+from flexmodel.dynamics.minimum_jerk import (
+    MinimumJerk,
+)
 from flexmodel.dynamics.motion import (
     MotionRun,
     modal_history,
     path_run,
 )
 from flexmodel.dynamics.nonlinear import (
-    Gains,
-    MinimumJerk,
     SimulationResult,
-    fixed_gains,
-    matrix_pencil,
-    residual_modal_amplitudes,
-    scheduled_gains,
-    servo_ode,
     simulate_nonlinear,
 )
 from flexmodel.dynamics.output_feedback import (
@@ -29,6 +38,10 @@ from flexmodel.dynamics.output_feedback import (
     compare_lqg,
     sensor_outputs,
     simulate_lqg,
+)
+from flexmodel.dynamics.residual import (
+    matrix_pencil,
+    residual_modal_amplitudes,
 )
 from flexmodel.dynamics.scenarios import (
     DEFAULT_SCENARIO_LAW,
@@ -60,6 +73,11 @@ __all__ = [
     "residual_modal_amplitudes",
     "matrix_pencil",
     "servo_ode",
+    "JOINT_MODES",
+    "joint_modes",
+    "plant_ode",
+    "design_state",
+    "law_reference",
     "SCENARIO_LAWS",
     "DEFAULT_SCENARIO_LAW",
     "MOVE_TIME",

@@ -50,14 +50,11 @@ from flexmodel.core.model import Model, Plane, Subsystem
 from flexmodel.core.params import Parameters
 from flexmodel.core.sensors import Sensor, output_matrices, parse_sensors
 from flexmodel.core.validation import check_integer, check_scalar
+from flexmodel.dynamics.full_plant import design_state, joint_modes, law_reference, plant_ode
 from flexmodel.dynamics.nonlinear import (
     Gains,
     MinimumJerk,
     SimulationResult,
-    _design_state,
-    _joint_modes,
-    _law_reference,
-    _plant,
     fixed_gains,
     residual_modal_amplitudes,
     scheduled_gains,
@@ -254,18 +251,18 @@ def simulate_lqg(
         sched = scheduled_filter(sub, box, outputs, V, params, torque_psd, state_psd, plane=plane)
     else:
         gains = fixed_gains(sub, start, params, "lqr")
-    modes = _joint_modes(model, None, sub.name)
+    modes = joint_modes(model, None, sub.name)
     move = MinimumJerk(tuple(start), tuple(end), 0.0, check_scalar(move_time, "move_time", "s",
                                                                    low=0.0, low_open=True))  # fmt: skip
-    F = _plant(model, modes, move, 10.0, {}, gravity_compensation, (0.0, 0.0))
+    F = plant_ode(model, modes, move, 10.0, {}, gravity_compensation, (0.0, 0.0))
     opts: dict[str, Any] = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000,
                             "linear_multistep_method": "adams",
                             "nonlinear_solver_iteration": "functional"}  # fmt: skip
     integ = ca.integrator("lqg_period", "cvodes", F, 0.0, [T], opts)
     x = np.zeros(2 * nc + nj)
     x[:nj] = start
-    x_ref = _law_reference(model, sub, {model.joints[0]: float(start[0] + step)}, p)
-    xh = _design_state(model, sub, x, p)  # the encoders give the start; no deflection known
+    x_ref = law_reference(model, sub, {model.joints[0]: float(start[0] + step)}, p)
+    xh = design_state(model, sub, x, p)  # the encoders give the start; no deflection known
     xh[sub.n_joints : len(sub.coordinates)] = 0.0
     Fd, Gd, Hd = discrete_filter(A0, B0, C0, D0, filt.L, T)
     rng = np.random.default_rng(seed)
@@ -275,7 +272,7 @@ def simulate_lqg(
     t0 = time.perf_counter()
     for k in range(nst):
         theta = x[:nj]
-        xs = _design_state(model, sub, x, p)
+        xs = design_state(model, sub, x, p)
         if sched is not None:
             A, B = design_plant(sub, theta, params)
             Cm, Dm = outputs(theta, A, B)
