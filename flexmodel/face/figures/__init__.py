@@ -7,24 +7,20 @@ module that knows FLEBOT II's points and statements).
 May import every layer; nothing imports it.
 """
 
-from flexmodel.face.figures.estimation import fig_lqg, fig_observer_vsmfc
-from flexmodel.face.figures.observability import observability_lines_figure
-from flexmodel.face.figures.plots import (
+from flexmodel.face.figures.common import (
     FORMATS,
-    fig3,
-    fig4,
-    fig5,
-    fig6,
-    fig7,
     figure_for,
-    motion_figure,
+    param_note,
+    plane_labels,
     save,
     save_as,
-    shaper_curves,
-    shaping_points,
-    simulation_figure,
-    step_figure,
+    tex_label,
 )
+from flexmodel.face.figures.estimation import fig_lqg, fig_observer_vsmfc
+from flexmodel.face.figures.observability import observability_lines_figure
+from flexmodel.face.figures.plane_maps import fig3, fig4, fig5, fig6
+from flexmodel.face.figures.responses import fig7, simulation_figure, step_figure
+from flexmodel.face.figures.shaping_motion import motion_figure, shaper_curves, shaping_points
 from flexmodel.face.figures.sweeps import sweep_distance
 from flexmodel.face.figures.vsmfc import (
     fig_chattering,
@@ -53,6 +49,9 @@ __all__ = [
     "save",
     "save_as",
     "FORMATS",
+    "param_note",
+    "tex_label",
+    "plane_labels",
     "fig_step",
     "fig_disturbance",
     "fig_robustness",

@@ -12,7 +12,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from flexmodel.face.figures.plots import FigureLike, figure_for
+from flexmodel.face.figures.common import FigureLike, figure_for
 
 __all__ = ["fig_lqg", "fig_observer_vsmfc"]
 

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from flexmodel.face.figures.plots import FigureLike, figure_for
+from flexmodel.face.figures.common import FigureLike, figure_for
 from flexmodel.vsmfc import Scenario, scenario
 
 __all__ = ["fig_step", "fig_disturbance", "fig_robustness", "fig_chattering", "fig_run"]
