@@ -67,10 +67,10 @@ from flexmodel.core.model import Config, Plane, Subsystem
 from flexmodel.core.params import Parameters
 from flexmodel.core.sensors import (
     Sensor,
-    _tip_jacobian,
     noise_covariance,
     parse_sensors,
     sensor_rows,
+    tip_jacobian,
 )
 from flexmodel.core.servo_loop import servo_loop
 from flexmodel.numerics.continuation import CurveSystem, wrap
@@ -349,7 +349,7 @@ def _rows_sx(sub: Subsystem, sensor: Sensor, theta: ca.SX, p: ca.SX) -> tuple[ca
             (cq if sensor.kind == "coord" else cv)[0, idx.index(k)] = 1
     elif sensor.kind == "accel":
         q = ca.vertcat(theta, ca.SX(len(model.coordinates) - len(model.joints), 1))
-        J = _tip_jacobian(model, sensor.target)(q, p)
+        J = tip_jacobian(model, sensor.target)(q, p)
         ca_ = ca.hcat([J["xyz".index(str(sensor.axis)), i] for i in idx])
     else:
         W = model.function("root_moments")(theta, p)

@@ -57,6 +57,7 @@ from flexmodel.core.sensors import (
     parse_sensor,
     parse_sensors,
     sensor_rows,
+    tip_jacobian,
 )
 from flexmodel.core.servo_loop import (
     servo_loop,
@@ -87,6 +88,7 @@ __all__ = [
     "parse_sensor",
     "named_sensors",
     "noise_covariance",
+    "tip_jacobian",
     "parse_sensors",
     "output_matrices",
     "sensor_rows",

@@ -85,6 +85,7 @@ __all__ = [
     "output_matrices",
     "sensor_rows",
     "noise_covariance",
+    "tip_jacobian",
 ]
 
 #: The sensor kinds, in the order of the table of the module docstring.
@@ -293,8 +294,22 @@ def parse_sensors(specs: Sequence[str | Sensor], model: Model) -> tuple[Sensor, 
 
 
 @cache
-def _tip_jacobian(model: Model, link: str) -> ca.Function:
-    """(q, p) -> d r_tip / d q (3 x nq) of ``link``'s tip node, base frame."""
+def tip_jacobian(model: Model, link: str) -> ca.Function:
+    """The Jacobian of a link's tip node position, as a CasADi Function.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    link : str
+        A link of the model that carries nodes.
+
+    Returns
+    -------
+    casadi.Function
+        ``(q, p) -> d r_tip / d q`` (3 x nq), the base-frame position of the link's
+        tip node differentiated by the coordinates (cached per model and link).
+    """
     col = -1
     for lk in model.metadata.links:
         col += lk.nodes
@@ -350,7 +365,7 @@ def sensor_rows(
     if sensor.kind == "accel":
         q = np.zeros(len(model.coordinates))
         q[: len(model.joints)] = theta
-        J = np.array(_tip_jacobian(model, sensor.target)(q, p))
+        J = np.array(tip_jacobian(model, sensor.target)(q, p))
         ca_[:] = J["xyz".index(str(sensor.axis)), list(idx)]
         return cq, cv, ca_
     W = np.array(model.function("root_moments")(theta, p))
