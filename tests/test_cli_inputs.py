@@ -221,6 +221,7 @@ def test_lines_json_has_one_schema_for_every_subsystem_shape(capsys):
         "lines",
         "untraced",
         "note",
+        "workers",
         "min_sigma_ratio",
     }
     shapes = {}

@@ -174,6 +174,9 @@ def test_lines_options(run):
         "--sensor": ["lines", "--sensor", "coord:w3", *L1],
         "--set": ["lines", "--set", "m3=0.5", *L1],
         "--model": ["lines", "--model", "single_link", *L1],
+        # the lines are the same (tests/test_singular.py): the record of who traced them is not
+        "--workers": (["lines", "--workers", "2", "--modes", "1-2", "--json"],
+                      ["lines", "--modes", "1-2", "--json"]),
     }, {}, "json")  # fmt: skip
 
 

@@ -191,3 +191,26 @@ def test_root_sensitivity_matches_finite_differences():
             roots.append(min(cand, key=lambda x: abs(x - pt.angle("theta3"))))
         fd = (roots[0] - roots[1]) / (2 * h)
         assert sens[name] == pytest.approx(fd, rel=1e-5, abs=1e-9)
+
+
+@pytest.mark.slow
+def test_lines_traced_in_worker_processes_are_those_of_one_process():
+    """``workers=2`` traces each mode in its own process (the model loaded anew there).
+
+    The lines must be those of the serial trace point for point: the same seeds,
+    the same compiled residuals, the same continuation (at non-default parameters,
+    so that no cached result of the default set can stand in for either run).
+    """
+    from flexmodel.core.errors import ConfigurationError
+
+    par = MODEL.Params().with_values({"m3": 0.31, "GJ2": 31.0})
+    serial = sg.singular_lines(H, par, modes=(1, 2))
+    sg.clear_cache()
+    parallel = sg.singular_lines(H, par, modes=(1, 2), workers=2)
+    assert [(ln.mode, ln.closed, ln.failure) for ln in parallel] == [
+        (ln.mode, ln.closed, ln.failure) for ln in serial
+    ]
+    for a, b in zip(parallel, serial):
+        np.testing.assert_array_equal(a.unknowns, b.unknowns)
+    with pytest.raises(ConfigurationError, match="workers"):
+        sg.singular_lines(H, par, modes=(1, 2), workers=0)

@@ -12,7 +12,9 @@ stops.  The lines are cached per model, plane, parameters and options
 from __future__ import annotations
 
 import math
+import multiprocessing
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 
@@ -23,6 +25,7 @@ from flexmodel.core.errors import ConfigurationError, NumericalError
 from flexmodel.core.model import Plane, Subsystem
 from flexmodel.core.params import Parameters
 from flexmodel.core.progress import Progress
+from flexmodel.core.validation import check_integer
 from flexmodel.numerics.continuation import (
     CurveSystem,
     densify,
@@ -55,6 +58,7 @@ def singular_lines(
     plane: Plane | None = None,
     modes: tuple[int, ...] | None = None,
     progress: bool = False,
+    workers: int = 1,
 ) -> list[Line]:
     """Trace every singular line of ``sub`` on the torus of a 2-D plane.
 
@@ -69,8 +73,10 @@ def singular_lines(
     what was traced from its seed both ways, its ``failure`` says where it
     stopped, and the other seeds of that mode trace the rest.  ``progress``:
     a bar on stderr per mode, once the work takes more than a second.
-    Results are cached per argument set (the Line objects are shared: do
-    not modify them).
+    ``workers`` > 1 traces the modes in that many processes at once (each
+    loads the model anew, from its origin; the lines are the same as in
+    one process).  Results are cached per argument set (the Line objects
+    are shared: do not modify them).
 
     Returns an empty list for a multi-input subsystem.
 
@@ -94,6 +100,8 @@ def singular_lines(
         The modes traced (1-based; default all).
     progress : bool, optional
         A progress bar per mode on stderr (default False).
+    workers : int, optional
+        Processes tracing the modes at once (default 1: this process).
 
     Returns
     -------
@@ -103,10 +111,12 @@ def singular_lines(
     Raises
     ------
     ConfigurationError
-        If the plane is not 2-D or does not fit the subsystem.
+        If the plane is not 2-D or does not fit the subsystem, or ``workers`` is
+        not a positive integer.
     NumericalError
         If the continuation of a line fails.
     """
+    workers = check_integer(workers, "workers (processes)", low=1)
     plane = singular_plane(sub, plane)
     if len(plane.vary) != 2:
         raise ConfigurationError(
@@ -122,7 +132,7 @@ def singular_lines(
     key = (sub, plane, par, step_deg, n_cuts, n_scan, max_points, chosen)
     if key not in _LINES:
         _LINES[key] = _singular_lines(
-            sub, plane, par, step_deg, n_cuts, n_scan, max_points, chosen, progress
+            sub, plane, par, step_deg, n_cuts, n_scan, max_points, chosen, progress, workers
         )
     return list(_LINES[key])
 
@@ -140,43 +150,105 @@ def _singular_lines(
     max_points: int,
     modes: tuple[int, ...],
     progress: bool,
+    workers: int = 1,
 ) -> tuple[Line, ...]:
     if sub.n_joints != 1:
         return ()
     p = params.vector()
     with Progress(len(modes), f"lines {sub.name}", "mode", enabled=progress, delay=1.0) as bar:
         bar.start()
-        sys = labelled_system(sub, plane)
         step = math.radians(step_deg)
-        # trace with steps of up to 1.5 deg, then densify to step_deg by batched Newton
-        trace_step = max(step, math.radians(1.5))
         seeds: list[tuple[int, np.ndarray]] = []
         cuts = -math.pi + (np.arange(n_cuts) + 0.5) * _TWO_PI / n_cuts
         for free in (1, 0):
             for c in cuts:
                 seeds += roots_on_cut(sub, plane, free, float(c), p, n_scan, modes)
-        lines: list[Line] = []
         names = (plane.vary[0], plane.vary[1])
-        for mode in modes:
-            npts = 0
+        traced: dict[int, list[tuple[np.ndarray, bool, str | None]]] = {}
+        if workers > 1 and len(modes) > 1:
+            ref = sub.model.origin.replace("shipped:", "")
+            ctx = multiprocessing.get_context("spawn")  # no fork of CasADi's or OpenMP's threads
+            with ProcessPoolExecutor(min(workers, len(modes)), mp_context=ctx) as pool:
+                jobs = {
+                    pool.submit(
+                        _trace_mode_in_a_process,
+                        ref,
+                        sub.name,
+                        sub.damping_ratio,
+                        (plane.vary, plane.fixed),
+                        p,
+                        step,
+                        max_points,
+                        mode,
+                        [x0 for md, x0 in seeds if md == mode],
+                    ): mode
+                    for mode in modes
+                }
+                for job in as_completed(jobs):
+                    mode = jobs[job]
+                    traced[mode] = job.result()
+                    done = sum(len(arr) for arr, _, _ in traced[mode])
+                    bar.update(1, f"mode {mode}: {done} points")
+        else:
+            sys = labelled_system(sub, plane)
+            for mode in modes:
+                npts = 0
 
-            def tick(n: int, mode: int = mode) -> None:
-                # within a mode: the bar's note counts the continuation's points
-                nonlocal npts
-                npts += n
-                bar.update(0, f"mode {mode}: {npts} points")
+                def tick(n: int, mode: int = mode) -> None:
+                    # within a mode: the bar's note counts the continuation's points
+                    nonlocal npts
+                    npts += n
+                    bar.update(0, f"mode {mode}: {npts} points")
 
-            for md, x0 in seeds:
-                if md != mode or any(
-                    ln.mode == mode and _near_polyline(x0[:2], ln, 3 * trace_step) for ln in lines
-                ):
-                    continue
-                arr, closed, failure = _trace_seed(sys, x0, p, step, max_points, tick)
-                lines.append(Line(mode, arr[:, 0], arr[:, 1], closed, names, arr, failure))
-            done = sum(len(ln.a) for ln in lines if ln.mode == mode)
-            bar.update(1, f"mode {mode}: {done} points")
+                traced[mode] = _trace_mode(
+                    sys, p, step, max_points, [x0 for md, x0 in seeds if md == mode], tick
+                )
+                done = sum(len(arr) for arr, _, _ in traced[mode])
+                bar.update(1, f"mode {mode}: {done} points")
+    lines = [
+        Line(mode, arr[:, 0], arr[:, 1], closed, names, arr, failure)
+        for mode in modes
+        for arr, closed, failure in traced[mode]
+    ]
     lines.sort(key=lambda ln: (ln.mode, float(wrap(ln.a[0]))))
     return tuple(lines)
+
+
+def _trace_mode(
+    sys: CurveSystem,
+    p: np.ndarray,
+    step: float,
+    max_points: int,
+    seeds: list[np.ndarray],
+    tick: Callable[[int], None] | None = None,
+) -> list[tuple[np.ndarray, bool, str | None]]:
+    """The lines of one mode from its seeds: each seed not on a line already traced."""
+    trace_step = max(step, math.radians(1.5))
+    out: list[tuple[np.ndarray, bool, str | None]] = []
+    for x0 in seeds:
+        if any(_near_points(x0[:2], arr, 3 * trace_step) for arr, _, _ in out):
+            continue
+        out.append(_trace_seed(sys, x0, p, step, max_points, tick))
+    return out
+
+
+def _trace_mode_in_a_process(
+    model_ref: str,
+    sub_name: str,
+    damping_ratio: float,
+    plane: tuple[tuple[str, ...], tuple[tuple[str, float], ...]],
+    p: np.ndarray,
+    step: float,
+    max_points: int,
+    mode: int,
+    seeds: list[np.ndarray],
+) -> list[tuple[np.ndarray, bool, str | None]]:
+    """:func:`_trace_mode` in a worker process: the model loaded anew from its origin."""
+    from flexmodel.core.loading import load_model
+
+    model = load_model(model_ref)
+    sub = model.subsystem(sub_name, damping_ratio)
+    return _trace_mode(labelled_system(sub, Plane(model, *plane)), p, step, max_points, seeds)
 
 
 def _trace_seed(
@@ -267,7 +339,8 @@ def clear_cache() -> None:
     _LINES.clear()
 
 
-def _near_polyline(pt: np.ndarray, line: Line, tol: float) -> bool:
-    d2 = wrap(line.a - pt[0])
-    d3 = wrap(line.b - pt[1])
+def _near_points(pt: np.ndarray, arr: np.ndarray, tol: float) -> bool:
+    """Whether ``pt`` lies within ``tol`` of a point of the traced ``arr`` (on the torus)."""
+    d2 = wrap(arr[:, 0] - pt[0])
+    d3 = wrap(arr[:, 1] - pt[1])
     return bool(np.min(np.hypot(d2, d3)) < tol)

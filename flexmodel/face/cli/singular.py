@@ -160,6 +160,13 @@ def _add_lines(subparsers: C.Subparsers, model: Model) -> None:
     C.add_plane(p)
     _add_modes(p)
     O.add_sensor(p)
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        metavar="N",
+        help="processes tracing the modes at once (default 1; each loads the model)",
+    )
     C.add_common(p, model)
     p.set_defaults(func=_cmd_lines)
 
@@ -170,10 +177,17 @@ def _cmd_lines(args: argparse.Namespace, model: Model) -> int:
     ``model``, ``subsystem``, ``inputs`` (its joints), ``plane`` (the two angle
     names), ``modes`` (those traced), ``lines`` (polylines, empty where there
     are none), ``untraced`` (the branches the continuation could not follow to
-    their end, with why), ``note`` (why there are no lines, else null) and
-    ``min_sigma_ratio`` (the smallest sigma_min/sigma_max of Gc on a 2-deg
-    grid of the plane, with its angles).
+    their end, with why), ``note`` (why there are no lines, else null),
+    ``workers`` (the processes that traced them) and ``min_sigma_ratio`` (the
+    smallest sigma_min/sigma_max of Gc on a 2-deg grid of the plane, with its
+    angles).
     """
+    if args.workers < 1:
+        raise ConfigurationError(f"--workers must be at least 1 [-], got {args.workers}")
+    if args.workers > 1 and getattr(args, "sensor", None):
+        raise ConfigurationError(
+            "--workers: the observability lines of --sensor are traced in one process"
+        )
     params = C.params(args, model)
     sub = model.subsystem(args.subsystem)
     plane = C.plane(args, model)
@@ -186,6 +200,7 @@ def _cmd_lines(args: argparse.Namespace, model: Model) -> int:
         "lines": [],
         "untraced": [],
         "note": None,
+        "workers": 1,
     }
     lines: list[Any] = []
     modes_note = None
@@ -211,7 +226,10 @@ def _cmd_lines(args: argparse.Namespace, model: Model) -> int:
         modes = _modes(args, sub, chosen)
         out["modes"] = list(modes)
         modes_note = chosen.get("modes_note")
-        lines = singular_lines(sub, params, plane=plane, modes=modes, progress=True)
+        lines = singular_lines(
+            sub, params, plane=plane, modes=modes, progress=True, workers=args.workers
+        )
+        out["workers"] = min(args.workers, len(modes))
         out["lines"] = lines_json(lines)
         out["untraced"] = [{"mode": ln.mode, "failure": ln.failure} for ln in lines if ln.failure]
     ratio, ra, rb = min_ratio(sub, params, plane=plane)
