@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 from sympy.printing.str import StrPrinter
 
-__all__ = ["Input", "FunctionSpec", "CasadiPrinter", "emit_function", "emit_module"]
+__all__ = ["Input", "Slice", "FunctionSpec", "CasadiPrinter", "emit_function", "emit_module"]
 
 
 @dataclass(frozen=True)
@@ -35,11 +35,24 @@ class Input:
 
 
 @dataclass(frozen=True)
+class Slice:
+    """Rows and columns of another matrix: printed as a slice of that matrix's builder."""
+
+    parent: sp.Matrix
+    rows: tuple[int, ...]
+    cols: tuple[int, ...]
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return len(self.rows), len(self.cols)
+
+
+@dataclass(frozen=True)
 class FunctionSpec:
     name: str
     doc: str
     inputs: tuple[Input, ...]
-    outputs: tuple[tuple[str, sp.Matrix], ...]
+    outputs: tuple[tuple[str, sp.Matrix | Slice], ...]
     extra_doc: tuple[str, ...] = field(default=())
     #: CasADi source lines run after the SymPy outputs (``out_<name>``) are built
     post: tuple[str, ...] = field(default=())
@@ -118,7 +131,11 @@ def _needed_inputs(mat: sp.Matrix, inputs: Sequence[Input]) -> tuple[Input, ...]
 
 def _builder_source(b: _Builder, printer: CasadiPrinter) -> str:
     """Source of a builder: unpack the used symbols, the common subexpressions, the entries."""
-    flat = list(b.matrix)
+    r, c = b.matrix.shape
+    symmetric = r == c and all(b.matrix[i, j] == b.matrix[j, i] for i in range(r) for j in range(i))
+    # a symmetric matrix: its upper triangle, mirrored (half the expressions to print)
+    cells = [(i, j) for i in range(r) for j in range(i if symmetric else 0, c)]
+    flat = [b.matrix[i, j] for i, j in cells]
     replacements, reduced = sp.cse(flat, symbols=sp.numbered_symbols("x"), order="canonical")
     allowed: set[sp.Symbol] = set()
     derived: dict[sp.Symbol, sp.Expr] = {}
@@ -149,13 +166,12 @@ def _builder_source(b: _Builder, printer: CasadiPrinter) -> str:
                 body.append(f"{s} = {printer.doprint(d)}")
     for sym, expr in replacements:
         body.append(f"{sym} = {printer.doprint(expr)}")
-    r, c = b.matrix.shape
     body.append(f"out = ca.SX({r}, {c})")
-    for i in range(r):
-        for j in range(c):
-            e = reduced[i * c + j]
-            if e != 0:
-                body.append(f"out[{i}, {j}] = {printer.doprint(e)}")
+    for (i, j), e in zip(cells, reduced):
+        if e != 0:
+            body.append(f"out[{i}, {j}] = {printer.doprint(e)}")
+            if symmetric and i != j:
+                body.append(f"out[{j}, {i}] = out[{i}, {j}]")
     body.append("return out")
     args = ", ".join(f"{inp.name}: ca.SX" for inp in b.inputs)
     lines = [f"def {b.name}({args}) -> ca.SX:"]
@@ -238,7 +254,13 @@ def _factory_source(spec: FunctionSpec, builders: _Builders) -> str:
             raise ValueError(f"{spec.name}: output variable {local} shadows a symbol")
         out_names.append(local)
         shapes.append(mat.shape)
-        body.append(f"{local} = {_call(builders.get(spec, name, mat), spec.inputs)}")
+        if isinstance(mat, Slice):
+            call = _call(builders.get(spec, name, mat.parent), spec.inputs)
+            if (mat.rows, mat.cols) != tuple(tuple(range(k)) for k in mat.parent.shape):
+                call += f"[{list(mat.rows)!r}, {list(mat.cols)!r}]"
+        else:
+            call = _call(builders.get(spec, name, mat), spec.inputs)
+        body.append(f"{local} = {call}")
     body.extend(spec.post)
     in_list = ", ".join(i.name for i in spec.inputs)
     in_names = ", ".join(f'"{i.name}"' for i in spec.inputs)

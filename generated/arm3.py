@@ -455,93 +455,77 @@ def _M_full_M(q: ca.SX, p: ca.SX) -> ca.SX:
     x181 = v4*x180
     x182 = -x114*x172 + x135*x179 + x139*x179 + x172*x177 + x172*x178 - x175*x181 + x175*x79 + x176*x58
     x183 = w3*x100*x33 + w3*x131*x72 + w4*x131*x76 - x171*x38 - x172*x41 + x173*x39 + x174*x39 + x175*x37 + x182
-    x184 = -c_theta2*w2*x61 + m2*w2*x124 + m3*w3*x124 + m4*w4*x124 - x171*x42 - x172*x46 + x183
-    x185 = c_theta2*m2
-    x186 = -w2*x185 - x173 - x174
-    x187 = v2*x185 + x62
-    x188 = m3*s_theta2*s_theta3*w3 + m4*s_theta2*s_theta3*w4 - x171*x72 - x176
-    x189 = m3*x39
-    x190 = -s_theta2*x189 + s_theta2*x38 + x107 + x128*x33 + x34*x72 + x65
-    x191 = s_theta4*x76
-    x192 = x112*x174 - x134*x172 + x175*x50 + x179*x191
-    x193 = m4*x39
-    x194 = s_theta2*x114 - s_theta2*x138 - s_theta2*x193 + s_theta2*x41 - s_theta3*x132 - x100*x51 - x100*x55 + x110 + x128*x37 + x128*x79 + x165 + x167 + x34*x76 + x66
-    x195 = x0 + x10
-    x196 = x12 + x169 + x195 + x6 - x60 + x83
-    x197 = x118 - x122 + x136 + x140 - x142 + x144 - x146 - x149
-    x198 = x196 + x197 + x44 + x48 + x74 + x77 + x85 + x87 - x89 - x91
-    x199 = x195 + x52 + x56 - x59 + x82
-    x200 = x197 + x199
-    x201 = x114 - x138 - x177 - x178 - x189 - x193 + x38 + x41 + x42 + x46 + x61
-    x202 = -x181 + x79
-    x203 = x202 + x33 + x37
-    x204 = m3*x84 + x121 + x203 + x43 + x47
-    x205 = v3*x180 + x54 + x81
-    x206 = v2*x191 + x117 - x148 + x205 + x50*x84
-    x207 = -c_theta3*c_theta4*l4*m4 + x138 + x177 + x178
-    x208 = c_theta3*l3*m3 + c_theta3*l3*m4 - x189 - x193 - x207
-    x209 = -x207
-    x210 = m3 + m4
-    x211 = x72 + x76
-    x212 = -s_theta3*x180 + x134
+    x184 = c_theta2*m2
+    x185 = m3*x39
+    x186 = s_theta4*x76
+    x187 = m4*x39
+    x188 = x0 + x10
+    x189 = x12 + x169 + x188 + x6 - x60 + x83
+    x190 = x118 - x122 + x136 + x140 - x142 + x144 - x146 - x149
+    x191 = x188 + x52 + x56 - x59 + x82
+    x192 = -x181 + x79
+    x193 = x192 + x33 + x37
+    x194 = v3*x180 + x54 + x81
+    x195 = -c_theta3*c_theta4*l4*m4 + x138 + x177 + x178
+    x196 = m3 + m4
     out = ca.SX(10, 10)
     out[0, 0] = Ia1 - 8*c_theta2*x100*x114*x58 + c_theta3*l4*s_theta4*x161 + c_theta4*l4*x160 + l4*x155*x168 + m2*w2**2 + m3*w3**2 + m4*w4**2 + s_theta4*x111*x162 + v4*x157*x161 - x0*x102 + x0 - x1*x119 - x1*x123 + x1*x137 + x1*x141 + x1*x143 + x1*x145 + x1*x147 + x1*x150 + x1*x164*x97 - x1*x18 - x1*x22 - x1*x25 + x1*x3 + x1*x4 - x1*x45 - x1*x49 - x1*x53 - x1*x57 - x1*x60 + x1*x75 + x1*x78 + 8*x1*x8*x80 + x1*x83 + x1*x86 + x1*x88 + x1*x9 + x1*x90 + x1*x92 + x10*x102 + x102*x12 - x102*x20 - x102*x23 + x102*x6 - x103*x104 - x103*x111 + x103*x127 - x104*x113 + x105*x162 - x105*x67 - x107*x108 - x108*x110 - x11*x158 - x11*x29 - x11*x30 + x11*x32 + x11 + x113*x127 + x114*x125 + x114*x152 - x114*x40 - x115*x116 + x115*x163 - x116*x120 + x12*x8 + x120*x163 - x125*x138 + x125*x38 + x125*x41 + x126*x65 + x126*x66 - x13*x29 + x13 + x130*x65 + x130*x66 - x133*x31 + 2*x133 - x138*x152 + x138*x40 - x14*x156 - x14*x30 + x14 + x151*x33 + x151*x37 + x151*x79 + x152*x38 + x152*x41 - x153*x168*x58 - x154*x16 + x154*x28 + x156*x27 + x158*x26 - x159*x51 - x159*x55 + x16 - x160*x58 + x164*x8*x96 - x165*x166 - x166*x167 + x169 + x170 - x20*x8 + x21*x29 - x21 - x23*x8 + x24*x29 - x24 + x26*x29 + x26*x30 - x26*x32 - x26 + x27*x30 - x27 - x28 - x29*x52 - x29*x56 - x29*x59 - x29*x7 + x29*x82 - x31*x80 - x33*x36 - x36*x37 - x36*x79 - x38*x40 - x40*x41 + x52*x99 + x56*x99 + x59*x99 + x6*x8 + x62*x64 + x64*x65 + x64*x66 + x67*x68 + x69*x71 + x7 - x80*x98 + 2*x80 - x82*x99 - x93*x94 - x95*x96 - x95*x97 - x97*x98
-    out[0, 1] = x184
+    out[0, 1] = -c_theta2*w2*x61 + m2*w2*x124 + m3*w3*x124 + m4*w4*x124 - x171*x42 - x172*x46 + x183
+    out[1, 0] = out[0, 1]
     out[0, 2] = x183
+    out[2, 0] = out[0, 2]
     out[0, 3] = x182
-    out[0, 4] = x186
-    out[0, 5] = x187
-    out[0, 6] = x188
-    out[0, 7] = x190
-    out[0, 8] = x192
-    out[0, 9] = x194
-    out[1, 0] = x184
-    out[1, 1] = Ia2 - x123 + x137 + x141 + x145 + x170 + x196 + x3 + x4 + x75 + x78 + x86 + x88 + x9
-    out[1, 2] = x198
-    out[1, 3] = x200
-    out[1, 4] = x201
-    out[1, 6] = x204
-    out[1, 8] = x206
-    out[2, 0] = x183
-    out[2, 1] = x198
-    out[2, 2] = Ia3 + x196
-    out[2, 3] = x199
-    out[2, 4] = x208
-    out[2, 6] = x203
-    out[2, 8] = x205
-    out[3, 0] = x182
-    out[3, 1] = x200
-    out[3, 2] = x199
-    out[3, 3] = Ia4 + x195
-    out[3, 4] = x209
-    out[3, 6] = x202
+    out[3, 0] = out[0, 3]
+    out[0, 4] = -w2*x184 - x173 - x174
+    out[4, 0] = out[0, 4]
+    out[0, 5] = v2*x184 + x62
+    out[5, 0] = out[0, 5]
+    out[0, 6] = m3*s_theta2*s_theta3*w3 + m4*s_theta2*s_theta3*w4 - x171*x72 - x176
+    out[6, 0] = out[0, 6]
+    out[0, 7] = -s_theta2*x185 + s_theta2*x38 + x107 + x128*x33 + x34*x72 + x65
+    out[7, 0] = out[0, 7]
+    out[0, 8] = x112*x174 - x134*x172 + x175*x50 + x179*x186
+    out[8, 0] = out[0, 8]
+    out[0, 9] = s_theta2*x114 - s_theta2*x138 - s_theta2*x187 + s_theta2*x41 - s_theta3*x132 - x100*x51 - x100*x55 + x110 + x128*x37 + x128*x79 + x165 + x167 + x34*x76 + x66
+    out[9, 0] = out[0, 9]
+    out[1, 1] = Ia2 - x123 + x137 + x141 + x145 + x170 + x189 + x3 + x4 + x75 + x78 + x86 + x88 + x9
+    out[1, 2] = x189 + x190 + x44 + x48 + x74 + x77 + x85 + x87 - x89 - x91
+    out[2, 1] = out[1, 2]
+    out[1, 3] = x190 + x191
+    out[3, 1] = out[1, 3]
+    out[1, 4] = x114 - x138 - x177 - x178 - x185 - x187 + x38 + x41 + x42 + x46 + x61
+    out[4, 1] = out[1, 4]
+    out[1, 6] = m3*x84 + x121 + x193 + x43 + x47
+    out[6, 1] = out[1, 6]
+    out[1, 8] = v2*x186 + x117 - x148 + x194 + x50*x84
+    out[8, 1] = out[1, 8]
+    out[2, 2] = Ia3 + x189
+    out[2, 3] = x191
+    out[3, 2] = out[2, 3]
+    out[2, 4] = c_theta3*l3*m3 + c_theta3*l3*m4 - x185 - x187 - x195
+    out[4, 2] = out[2, 4]
+    out[2, 6] = x193
+    out[6, 2] = out[2, 6]
+    out[2, 8] = x194
+    out[8, 2] = out[2, 8]
+    out[3, 3] = Ia4 + x188
+    out[3, 4] = -x195
+    out[4, 3] = out[3, 4]
+    out[3, 6] = x192
+    out[6, 3] = out[3, 6]
     out[3, 8] = x54
-    out[4, 0] = x186
-    out[4, 1] = x201
-    out[4, 2] = x208
-    out[4, 3] = x209
-    out[4, 4] = m2 + x210
-    out[4, 6] = x211
-    out[4, 8] = x212
-    out[5, 0] = x187
+    out[8, 3] = out[3, 8]
+    out[4, 4] = m2 + x196
+    out[4, 6] = x72 + x76
+    out[6, 4] = out[4, 6]
+    out[4, 8] = -s_theta3*x180 + x134
+    out[8, 4] = out[4, 8]
     out[5, 5] = m2
-    out[6, 0] = x188
-    out[6, 1] = x204
-    out[6, 2] = x203
-    out[6, 3] = x202
-    out[6, 4] = x211
-    out[6, 6] = x210
+    out[6, 6] = x196
     out[6, 8] = x50
-    out[7, 0] = x190
+    out[8, 6] = out[6, 8]
     out[7, 7] = m3
-    out[8, 0] = x192
-    out[8, 1] = x206
-    out[8, 2] = x205
-    out[8, 3] = x54
-    out[8, 4] = x212
-    out[8, 6] = x50
     out[8, 8] = m4
-    out[9, 0] = x194
     out[9, 9] = m4
     return out
 
@@ -622,63 +606,60 @@ def _elastic_force_full_C(theta: ca.SX, p: ca.SX) -> ca.SX:
     x7 = c_theta3*c_theta4
     x8 = s_theta3*s_theta4
     x9 = x5*x7 - x5*x8
-    x10 = x6 + x9
-    x11 = 1/EI3
-    x12 = l3**3*x11/3
-    x13 = l3**2
-    x14 = l2*x13
-    x15 = x0*x14
-    x16 = l2*x0
-    x17 = l3*l4
-    x18 = x16*x17
-    x19 = l4*x11*x13
-    x20 = x19/2
-    x21 = x18 + x20
-    x22 = 1/GJ2
-    x23 = x14*x22
-    x24 = c_theta3*x2
-    x25 = c_theta3**2
-    x26 = l3*x24 + x1 + x12 + x15*x25 - x23*x25 + x23
-    x27 = l2*x22
-    x28 = x17*x27
-    x29 = c_theta4*x28
-    x30 = c_theta4*x18*x25
-    x31 = x25*x29
-    x32 = c_theta3*x8
-    x33 = x28*x32
-    x34 = x18*x32
-    x35 = c_theta4*x20 + x26 + x29 + x30 - x31 + x33 - x34 + x9
-    x36 = l4**2
-    x37 = l3*x36
-    x38 = x11*x37
-    x39 = x16*x36
-    x40 = x39 + l4**3/(3*EI4)
-    x41 = x37/GJ3
-    x42 = x27*x36
-    x43 = x25*x42
-    x44 = c_theta4**2
-    x45 = x25*x39
-    x46 = 2*x44
-    x47 = 2*x7*x8
+    x10 = 1/EI3
+    x11 = l3**3*x10/3
+    x12 = l3**2
+    x13 = l2*x12
+    x14 = x0*x13
+    x15 = l2*x0
+    x16 = l3*l4
+    x17 = x15*x16
+    x18 = l4*x10*x12
+    x19 = x18/2
+    x20 = 1/GJ2
+    x21 = x13*x20
+    x22 = c_theta3*x2
+    x23 = c_theta3**2
+    x24 = l3*x22 + x1 + x11 + x14*x23 - x21*x23 + x21
+    x25 = l2*x20
+    x26 = x16*x25
+    x27 = c_theta4*x26
+    x28 = c_theta4*x17*x23
+    x29 = x23*x27
+    x30 = c_theta3*x8
+    x31 = x26*x30
+    x32 = x17*x30
+    x33 = l4**2
+    x34 = l3*x33
+    x35 = x10*x34
+    x36 = x15*x33
+    x37 = x36 + l4**3/(3*EI4)
+    x38 = x34/GJ3
+    x39 = x25*x33
+    x40 = x23*x39
+    x41 = c_theta4**2
+    x42 = x23*x36
+    x43 = 2*x41
+    x44 = 2*x7*x8
     out = ca.SX(6, 6)
     out[0, 0] = x1
     out[0, 2] = x4
+    out[2, 0] = out[0, 2]
     out[0, 4] = x5
+    out[4, 0] = out[0, 4]
     out[1, 1] = x1
     out[1, 3] = x6
-    out[1, 5] = x10
-    out[2, 0] = x4
-    out[2, 2] = x12 + x15
-    out[2, 4] = x21
-    out[3, 1] = x6
-    out[3, 3] = x26
-    out[3, 5] = x35
-    out[4, 0] = x5
-    out[4, 2] = x21
-    out[4, 4] = x38 + x40
-    out[5, 1] = x10
-    out[5, 3] = x35
-    out[5, 5] = c_theta4*l4*x24 + c_theta4*x19 - l4*x2*x8 + x26 + 2*x29 + 2*x30 - 2*x31 + 2*x33 - 2*x34 + x38*x44 - x39*x44 - x39*x47 + x40 - x41*x44 + x41 + x42*x44 + x42*x47 - x43*x46 + x43 + x45*x46 - x45
+    out[3, 1] = out[1, 3]
+    out[1, 5] = x6 + x9
+    out[5, 1] = out[1, 5]
+    out[2, 2] = x11 + x14
+    out[2, 4] = x17 + x19
+    out[4, 2] = out[2, 4]
+    out[3, 3] = x24
+    out[3, 5] = c_theta4*x19 + x24 + x27 + x28 - x29 + x31 - x32 + x9
+    out[5, 3] = out[3, 5]
+    out[4, 4] = x35 + x37
+    out[5, 5] = c_theta4*l4*x22 + c_theta4*x18 - l4*x2*x8 + x24 + 2*x27 + 2*x28 - 2*x29 + 2*x31 - 2*x32 + x35*x41 - x36*x41 - x36*x44 + x37 - x38*x41 + x38 + x39*x41 + x39*x44 - x40*x43 + x40 + x42*x43 - x42
     return out
 
 
@@ -764,78 +745,67 @@ def _M_lin_full_M(theta: ca.SX, p: ca.SX) -> ca.SX:
     x58 = s_theta2*x44
     x59 = x10 + x11 + x22 + x26 + x43 - x53 + x9
     x60 = l2*m2
-    x61 = s_theta2*x60
-    x62 = l3*m3
-    x63 = c_theta3*x62
-    x64 = s_theta2*x63 + x33*x62 + x47
-    x65 = l4*m4
-    x66 = c_theta4*x65
-    x67 = c_theta3*x66
-    x68 = x38*x65
-    x69 = s_theta2*x67 - s_theta2*x68 + x27*x33 + x33*x66 + x50 + x54*x65 + x58
-    x70 = x0 + x3 + x30 + x6
-    x71 = x42 - x52
-    x72 = x21 + x25 + x70 + x71
-    x73 = x0 + x29
-    x74 = x71 + x73
-    x75 = x67 - x68
-    x76 = x44 + x63 + x75
-    x77 = x19 + x23 + x60 + x76
-    x78 = x27 + x62 + x66
-    x79 = x20 + x24 + x78
-    x80 = x28 + x65
-    x81 = x41 - x51 + x80
-    x82 = m3 + m4
-    x83 = c_theta3*m4
-    x84 = c_theta3*m3 + x83
-    x85 = c_theta4*x83 - m4*x38
-    x86 = c_theta4*m4
+    x61 = l3*m3
+    x62 = c_theta3*x61
+    x63 = l4*m4
+    x64 = c_theta4*x63
+    x65 = c_theta3*x64
+    x66 = x38*x63
+    x67 = x0 + x3 + x30 + x6
+    x68 = x42 - x52
+    x69 = x0 + x29
+    x70 = x65 - x66
+    x71 = x44 + x62 + x70
+    x72 = x27 + x61 + x64
+    x73 = x28 + x63
+    x74 = m3 + m4
+    x75 = c_theta3*m4
     out = ca.SX(10, 10)
     out[0, 0] = Ia1 + 4*c_theta4*l4*x33*x58 + c_theta4*x48*x55 + s_theta2*x18*x37 - x0*x39*x40 + x0 - x1*x10 - x1*x11 - x1*x18*x29 - x1*x22 - x1*x26 + x1*x30 - x1*x43 + x1*x45*x57 + x1*x53 - x1*x9 - x12*x14*x18 + x12*x16 + x12*x17 + x12*x40*x57 - x12 + x13*x17 + x13*x36*x56 - x13 + x15*x34*x56 - x15 + x16*x29 - x16*x4 - x16*x7 + x3*x46 + x3*x5 - x31*x37 - x32*x34 - x32*x36 - x39*x45 + x4 + x46*x6 + x47*x49 + x49*x50 + x5*x6 + 2*x54*x55 + x59 + x7
-    out[0, 5] = x61
-    out[0, 7] = x64
-    out[0, 9] = x69
-    out[1, 1] = Ia2 + x59 + x70
-    out[1, 2] = x72
-    out[1, 3] = x74
-    out[1, 4] = x77
-    out[1, 6] = x79
-    out[1, 8] = x81
-    out[2, 1] = x72
-    out[2, 2] = Ia3 + x70
-    out[2, 3] = x73
-    out[2, 4] = x76
-    out[2, 6] = x78
-    out[2, 8] = x80
-    out[3, 1] = x74
-    out[3, 2] = x73
+    out[0, 5] = s_theta2*x60
+    out[5, 0] = out[0, 5]
+    out[0, 7] = s_theta2*x62 + x33*x61 + x47
+    out[7, 0] = out[0, 7]
+    out[0, 9] = s_theta2*x65 - s_theta2*x66 + x27*x33 + x33*x64 + x50 + x54*x63 + x58
+    out[9, 0] = out[0, 9]
+    out[1, 1] = Ia2 + x59 + x67
+    out[1, 2] = x21 + x25 + x67 + x68
+    out[2, 1] = out[1, 2]
+    out[1, 3] = x68 + x69
+    out[3, 1] = out[1, 3]
+    out[1, 4] = x19 + x23 + x60 + x71
+    out[4, 1] = out[1, 4]
+    out[1, 6] = x20 + x24 + x72
+    out[6, 1] = out[1, 6]
+    out[1, 8] = x41 - x51 + x73
+    out[8, 1] = out[1, 8]
+    out[2, 2] = Ia3 + x67
+    out[2, 3] = x69
+    out[3, 2] = out[2, 3]
+    out[2, 4] = x71
+    out[4, 2] = out[2, 4]
+    out[2, 6] = x72
+    out[6, 2] = out[2, 6]
+    out[2, 8] = x73
+    out[8, 2] = out[2, 8]
     out[3, 3] = Ia4 + x0
-    out[3, 4] = x75
-    out[3, 6] = x66
-    out[3, 8] = x65
-    out[4, 1] = x77
-    out[4, 2] = x76
-    out[4, 3] = x75
-    out[4, 4] = m2 + x82
-    out[4, 6] = x84
-    out[4, 8] = x85
-    out[5, 0] = x61
+    out[3, 4] = x70
+    out[4, 3] = out[3, 4]
+    out[3, 6] = x64
+    out[6, 3] = out[3, 6]
+    out[3, 8] = x63
+    out[8, 3] = out[3, 8]
+    out[4, 4] = m2 + x74
+    out[4, 6] = c_theta3*m3 + x75
+    out[6, 4] = out[4, 6]
+    out[4, 8] = c_theta4*x75 - m4*x38
+    out[8, 4] = out[4, 8]
     out[5, 5] = m2
-    out[6, 1] = x79
-    out[6, 2] = x78
-    out[6, 3] = x66
-    out[6, 4] = x84
-    out[6, 6] = x82
-    out[6, 8] = x86
-    out[7, 0] = x64
+    out[6, 6] = x74
+    out[6, 8] = c_theta4*m4
+    out[8, 6] = out[6, 8]
     out[7, 7] = m3
-    out[8, 1] = x81
-    out[8, 2] = x80
-    out[8, 3] = x65
-    out[8, 4] = x85
-    out[8, 6] = x86
     out[8, 8] = m4
-    out[9, 0] = x69
     out[9, 9] = m4
     return out
 
@@ -1035,319 +1005,8 @@ def _root_moments_W(theta: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _M_horizontal_M(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 4x4 matrix of M_horizontal_M (its common subexpressions x0, ...)."""
-    theta2 = theta[1]
-    theta3 = theta[2]
-    theta4 = theta[3]
-    c_theta2 = ca.cos(theta2)
-    s_theta2 = ca.sin(theta2)
-    c_theta3 = ca.cos(theta3)
-    s_theta3 = ca.sin(theta3)
-    c_theta4 = ca.cos(theta4)
-    s_theta4 = ca.sin(theta4)
-    l2 = p[0]
-    l3 = p[1]
-    m2 = p[6]
-    m3 = p[7]
-    Ia1 = p[11]
-    l4 = p[17]
-    m4 = p[20]
-    x0 = l2**2
-    x1 = m2*x0
-    x2 = m3*x0
-    x3 = m4*x0
-    x4 = l4**2*m4
-    x5 = l3*m3
-    x6 = 2*l2
-    x7 = c_theta3*x6
-    x8 = x5*x7
-    x9 = l3*m4
-    x10 = x7*x9
-    x11 = l4*m4
-    x12 = c_theta4*x11
-    x13 = x12*x7
-    x14 = s_theta3*s_theta4
-    x15 = x11*x14
-    x16 = x15*x6
-    x17 = c_theta2**2
-    x18 = l3**2
-    x19 = m3*x18
-    x20 = x17*x19
-    x21 = m4*x18
-    x22 = x17*x21
-    x23 = c_theta3**2
-    x24 = l2*s_theta2
-    x25 = m3*x24
-    x26 = c_theta2*s_theta3
-    x27 = 2*x26
-    x28 = l3*x27
-    x29 = m4*x24
-    x30 = c_theta2*s_theta4
-    x31 = s_theta2*x30
-    x32 = l4*x9
-    x33 = 2*x32
-    x34 = c_theta3*x14
-    x35 = x17*x4
-    x36 = x23*x4
-    x37 = c_theta4**2
-    x38 = x37*x4
-    x39 = 2*c_theta4
-    x40 = x17*x32
-    x41 = 2*x23
-    x42 = c_theta3*x30
-    x43 = l4*x29
-    x44 = c_theta3*s_theta2
-    x45 = x27*x44
-    x46 = x39*x4
-    x47 = x26*x9
-    x48 = 4*x44
-    x49 = 4*x23
-    x50 = 2*x37
-    x51 = 4*c_theta4
-    x52 = m2*x24
-    x53 = x25 + x26*x5 + x44*x5
-    x54 = -s_theta2*x15 + x11*x42 + x12*x26 + x12*x44 + x29 + x44*x9 + x47
-    out = ca.SX(4, 4)
-    out[0, 0] = Ia1 + c_theta4*l4*x47*x48 + c_theta4*x32*x41 - c_theta4*x40*x49 - x1*x17 + x1 - x10*x17 + x10 - x13*x17 + x13 + x16*x17 - x16 - x17*x2 - x17*x3 - x17*x8 + x19*x23 + x19*x45 + x2 - x20*x41 + x20 + x21*x23 + x21*x45 - x22*x41 + x22 + x25*x28 + x26*x38*x48 + x26*x39*x43 + x28*x29 + x3 + x31*x32*x49 - x31*x33 + x31*x36*x51 - x31*x46 - x33*x34 + x34*x35*x51 + 4*x34*x40 - x34*x46 - x35*x37*x49 + x35*x41 + x35*x50 - x35 + x36*x50 - x36 - x38 + x39*x40 - x4*x45 + x4 + 2*x42*x43 + x8
-    out[0, 1] = x52
-    out[0, 2] = x53
-    out[0, 3] = x54
-    out[1, 0] = x52
-    out[1, 1] = m2
-    out[2, 0] = x53
-    out[2, 2] = m3
-    out[3, 0] = x54
-    out[3, 3] = m4
-    return out
-
-
-def _K_horizontal_C(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 3x3 matrix of K_horizontal_C (its common subexpressions x0, ...)."""
-    theta3 = theta[2]
-    theta4 = theta[3]
-    c_theta3 = ca.cos(theta3)
-    s_theta3 = ca.sin(theta3)
-    c_theta4 = ca.cos(theta4)
-    s_theta4 = ca.sin(theta4)
-    l2 = p[0]
-    l3 = p[1]
-    EI2 = p[2]
-    EI3 = p[3]
-    GJ2 = p[4]
-    GJ3 = p[5]
-    l4 = p[17]
-    EI4 = p[18]
-    x0 = 1/EI2
-    x1 = l2**3*x0/3
-    x2 = l2**2*x0
-    x3 = c_theta3*l3
-    x4 = x2*x3
-    x5 = x1 + x4/2
-    x6 = c_theta4*l4
-    x7 = c_theta3*x2*x6
-    x8 = s_theta3*s_theta4
-    x9 = l4*x8
-    x10 = x2*x9
-    x11 = -x10/2 + x7/2
-    x12 = x11 + x5
-    x13 = 1/EI3
-    x14 = 1/GJ2
-    x15 = l3**2
-    x16 = l2*x15
-    x17 = x14*x16
-    x18 = c_theta3**2
-    x19 = x0*x18
-    x20 = l3**3*x13/3 + x1 + x16*x19 - x17*x18 + x17 + x4
-    x21 = x13*x15*x6
-    x22 = l2*x14
-    x23 = l3*x6
-    x24 = x22*x23
-    x25 = l2*x19*x23
-    x26 = x18*x24
-    x27 = x3*x9
-    x28 = x22*x27
-    x29 = l2*x0*x27
-    x30 = x11 + x20 + x21/2 + x24 + x25 - x26 + x28 - x29
-    x31 = l4**2
-    x32 = l2*x31
-    x33 = x0*x32
-    x34 = l3*x31
-    x35 = x34/GJ3
-    x36 = x14*x32
-    x37 = x18*x36
-    x38 = c_theta4**2
-    x39 = x18*x33
-    x40 = 2*x38
-    x41 = 2*c_theta3*c_theta4*x8
-    out = ca.SX(3, 3)
-    out[0, 0] = x1
-    out[0, 1] = x5
-    out[0, 2] = x12
-    out[1, 0] = x5
-    out[1, 1] = x20
-    out[1, 2] = x30
-    out[2, 0] = x12
-    out[2, 1] = x30
-    out[2, 2] = -x10 + x13*x34*x38 + x20 + x21 + 2*x24 + 2*x25 - 2*x26 + 2*x28 - 2*x29 - x33*x38 - x33*x41 + x33 - x35*x38 + x35 + x36*x38 + x36*x41 - x37*x40 + x37 + x39*x40 - x39 + x7 + l4**3/(3*EI4)
-    return out
-
-
-def _g_horizontal_g() -> ca.SX:
-    """The 4x1 matrix of g_horizontal_g (its common subexpressions x0, ...)."""
-    out = ca.SX(4, 1)
-    return out
-
-
-def _Y_horizontal_W(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 3x3 matrix of Y_horizontal_W (its common subexpressions x0, ...)."""
-    theta3 = theta[2]
-    theta4 = theta[3]
-    c_theta3 = ca.cos(theta3)
-    s_theta3 = ca.sin(theta3)
-    c_theta4 = ca.cos(theta4)
-    s_theta4 = ca.sin(theta4)
-    l2 = p[0]
-    l3 = p[1]
-    l4 = p[17]
-    x0 = c_theta3*l3 + l2
-    x1 = c_theta4*l4
-    out = ca.SX(3, 3)
-    out[0, 0] = l2
-    out[0, 1] = x0
-    out[0, 2] = c_theta3*x1 - l4*s_theta3*s_theta4 + x0
-    out[1, 1] = l3
-    out[1, 2] = l3 + x1
-    out[2, 2] = l4
-    return out
-
-
-def _M_vertical_M(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 6x6 matrix of M_vertical_M (its common subexpressions x0, ...)."""
-    theta3 = theta[2]
-    theta4 = theta[3]
-    c_theta3 = ca.cos(theta3)
-    s_theta3 = ca.sin(theta3)
-    c_theta4 = ca.cos(theta4)
-    s_theta4 = ca.sin(theta4)
-    l2 = p[0]
-    l3 = p[1]
-    m2 = p[6]
-    m3 = p[7]
-    Ia2 = p[12]
-    Ia3 = p[13]
-    l4 = p[17]
-    m4 = p[20]
-    Ia4 = p[21]
-    x0 = l2**2
-    x1 = l2*m3
-    x2 = c_theta3*x1
-    x3 = l3*x2
-    x4 = l2*m4
-    x5 = c_theta3*x4
-    x6 = l3*x5
-    x7 = s_theta3*s_theta4
-    x8 = x4*x7
-    x9 = l4*x8
-    x10 = c_theta4*x5
-    x11 = l4*x10
-    x12 = l4**2*m4
-    x13 = l3**2
-    x14 = l3*m4
-    x15 = c_theta4*x14
-    x16 = l4*x15
-    x17 = m3*x13 + m4*x13 + x12 + 2*x16
-    x18 = x11 - x9
-    x19 = x17 + x18 + x3 + x6
-    x20 = x12 + x16
-    x21 = x18 + x20
-    x22 = l3*m3
-    x23 = l4*m4
-    x24 = c_theta4*x23
-    x25 = c_theta3*x24 - x23*x7
-    x26 = c_theta3*x14 + c_theta3*x22 + x25
-    x27 = l2*m2 + x1 + x26 + x4
-    x28 = x14 + x22 + x24
-    x29 = x2 + x28 + x5
-    x30 = x15 + x23
-    x31 = x10 + x30 - x8
-    x32 = m3 + m4
-    x33 = c_theta3*m4
-    x34 = c_theta3*m3 + x33
-    x35 = c_theta4*x33 - m4*x7
-    x36 = c_theta4*m4
-    out = ca.SX(6, 6)
-    out[0, 0] = Ia2 + m2*x0 + m3*x0 + m4*x0 + 2*x11 + x17 + 2*x3 + 2*x6 - 2*x9
-    out[0, 1] = x19
-    out[0, 2] = x21
-    out[0, 3] = x27
-    out[0, 4] = x29
-    out[0, 5] = x31
-    out[1, 0] = x19
-    out[1, 1] = Ia3 + x17
-    out[1, 2] = x20
-    out[1, 3] = x26
-    out[1, 4] = x28
-    out[1, 5] = x30
-    out[2, 0] = x21
-    out[2, 1] = x20
-    out[2, 2] = Ia4 + x12
-    out[2, 3] = x25
-    out[2, 4] = x24
-    out[2, 5] = x23
-    out[3, 0] = x27
-    out[3, 1] = x26
-    out[3, 2] = x25
-    out[3, 3] = m2 + x32
-    out[3, 4] = x34
-    out[3, 5] = x35
-    out[4, 0] = x29
-    out[4, 1] = x28
-    out[4, 2] = x24
-    out[4, 3] = x34
-    out[4, 4] = x32
-    out[4, 5] = x36
-    out[5, 0] = x31
-    out[5, 1] = x30
-    out[5, 2] = x23
-    out[5, 3] = x35
-    out[5, 4] = x36
-    out[5, 5] = m4
-    return out
-
-
-def _K_vertical_C(p: ca.SX) -> ca.SX:
-    """The 3x3 matrix of K_vertical_C (its common subexpressions x0, ...)."""
-    l2 = p[0]
-    l3 = p[1]
-    EI2 = p[2]
-    EI3 = p[3]
-    l4 = p[17]
-    EI4 = p[18]
-    x0 = 1/EI2
-    x1 = l2**2*x0/2
-    x2 = l3*x1
-    x3 = l4*x1
-    x4 = 1/EI3
-    x5 = l3**2
-    x6 = l2*x0
-    x7 = l3*l4*x6 + l4*x4*x5/2
-    x8 = l4**2
-    out = ca.SX(3, 3)
-    out[0, 0] = l2**3*x0/3
-    out[0, 1] = x2
-    out[0, 2] = x3
-    out[1, 0] = x2
-    out[1, 1] = l3**3*x4/3 + x5*x6
-    out[1, 2] = x7
-    out[2, 0] = x3
-    out[2, 1] = x7
-    out[2, 2] = l3*x4*x8 + x6*x8 + l4**3/(3*EI4)
-    return out
-
-
-def _g_vertical_g(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 6x1 matrix of g_vertical_g (its common subexpressions x0, ...)."""
+def _g_horizontal_g(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 10x1 matrix of g_horizontal_g (its common subexpressions x0, ...)."""
     theta2 = theta[1]
     theta3 = theta[2]
     theta4 = theta[3]
@@ -1379,13 +1038,36 @@ def _g_vertical_g(theta: ca.SX, p: ca.SX) -> ca.SX:
     x12 = c_theta4*x9
     x13 = -g*l4*m4*s_theta2*s_theta3*s_theta4 + l4*x10 + l4*x11 + l4*x12
     x14 = l3*x6 + l3*x7 + l3*x8 + l3*x9 + x13
-    out = ca.SX(6, 1)
-    out[0, 0] = -l2*x1 - l2*x2 - l2*x3 - x14
-    out[1, 0] = -x14
-    out[2, 0] = -x13
-    out[3, 0] = -x1 - x2 - x3
-    out[4, 0] = -x6 - x7 - x8 - x9
-    out[5, 0] = g*m4*s_theta2*s_theta3*s_theta4 - x10 - x11 - x12
+    out = ca.SX(10, 1)
+    out[1, 0] = -l2*x1 - l2*x2 - l2*x3 - x14
+    out[2, 0] = -x14
+    out[3, 0] = -x13
+    out[4, 0] = -x1 - x2 - x3
+    out[6, 0] = -x6 - x7 - x8 - x9
+    out[8, 0] = g*m4*s_theta2*s_theta3*s_theta4 - x10 - x11 - x12
+    return out
+
+
+def _Y_horizontal_W(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 3x3 matrix of Y_horizontal_W (its common subexpressions x0, ...)."""
+    theta3 = theta[2]
+    theta4 = theta[3]
+    c_theta3 = ca.cos(theta3)
+    s_theta3 = ca.sin(theta3)
+    c_theta4 = ca.cos(theta4)
+    s_theta4 = ca.sin(theta4)
+    l2 = p[0]
+    l3 = p[1]
+    l4 = p[17]
+    x0 = c_theta3*l3 + l2
+    x1 = c_theta4*l4
+    out = ca.SX(3, 3)
+    out[0, 0] = l2
+    out[0, 1] = x0
+    out[0, 2] = c_theta3*x1 - l4*s_theta3*s_theta4 + x0
+    out[1, 1] = l3
+    out[1, 2] = l3 + x1
+    out[2, 2] = l4
     return out
 
 
@@ -1634,7 +1316,7 @@ def M_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_M = _M_horizontal_M(theta, p)
+    out_M = _M_lin_full_M(theta, p)[[0, 5, 7, 9], [0, 5, 7, 9]]
     return ca.Function("M_horizontal", [theta, p], [out_M], ["theta", "p"], ["M"])
 
 
@@ -1649,7 +1331,7 @@ def K_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_C = _K_horizontal_C(theta, p)
+    out_C = _elastic_force_full_C(theta, p)[[1, 3, 5], [1, 3, 5]]
     out_K = ca.SX(4, 4)
     out_K[[1, 2, 3], [1, 2, 3]] = spd_inverse(out_C[[0, 1, 2], [0, 1, 2]])
     return ca.Function("K_horizontal", [theta, p], [out_K], ["theta", "p"], ["K"])
@@ -1666,7 +1348,7 @@ def compliance_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_C = _K_horizontal_C(theta, p)
+    out_C = _elastic_force_full_C(theta, p)[[1, 3, 5], [1, 3, 5]]
     return ca.Function("compliance_horizontal", [theta, p], [out_C], ["theta", "p"], ["C"])
 
 
@@ -1681,7 +1363,7 @@ def g_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_g = _g_horizontal_g()
+    out_g = _g_horizontal_g(theta, p)[[0, 5, 7, 9], [0]]
     return ca.Function("g_horizontal", [theta, p], [out_g], ["theta", "p"], ["g"])
 
 
@@ -1696,8 +1378,8 @@ def e0_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_C = _K_horizontal_C(theta, p)
-    out_g = _g_horizontal_g()
+    out_C = _elastic_force_full_C(theta, p)[[1, 3, 5], [1, 3, 5]]
+    out_g = _g_horizontal_g(theta, p)[[0, 5, 7, 9], [0]]
     out_e0 = -ca.mtimes(out_C, out_g[1:, :])
     return ca.Function("e0_horizontal", [theta, p], [out_e0], ["theta", "p"], ["e0"])
 
@@ -1714,7 +1396,7 @@ def Y_horizontal() -> ca.Function:
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
     out_W = _Y_horizontal_W(theta, p)
-    out_C = _K_horizontal_C(theta, p)
+    out_C = _elastic_force_full_C(theta, p)[[1, 3, 5], [1, 3, 5]]
     K22 = ca.SX(3, 3)
     K22[[0, 1, 2], [0, 1, 2]] = spd_inverse(out_C[[0, 1, 2], [0, 1, 2]])
     out_Y = ca.mtimes(out_W, K22)
@@ -1732,7 +1414,7 @@ def M_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_M = _M_vertical_M(theta, p)
+    out_M = _M_lin_full_M(theta, p)[[1, 2, 3, 4, 6, 8], [1, 2, 3, 4, 6, 8]]
     return ca.Function("M_vertical", [theta, p], [out_M], ["theta", "p"], ["M"])
 
 
@@ -1747,7 +1429,7 @@ def K_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_C = _K_vertical_C(p)
+    out_C = _elastic_force_full_C(theta, p)[[0, 2, 4], [0, 2, 4]]
     out_K = ca.SX(6, 6)
     out_K[[3, 4, 5], [3, 4, 5]] = spd_inverse(out_C[[0, 1, 2], [0, 1, 2]])
     return ca.Function("K_vertical", [theta, p], [out_K], ["theta", "p"], ["K"])
@@ -1764,7 +1446,7 @@ def compliance_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_C = _K_vertical_C(p)
+    out_C = _elastic_force_full_C(theta, p)[[0, 2, 4], [0, 2, 4]]
     return ca.Function("compliance_vertical", [theta, p], [out_C], ["theta", "p"], ["C"])
 
 
@@ -1779,7 +1461,7 @@ def g_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_g = _g_vertical_g(theta, p)
+    out_g = _g_horizontal_g(theta, p)[[1, 2, 3, 4, 6, 8], [0]]
     return ca.Function("g_vertical", [theta, p], [out_g], ["theta", "p"], ["g"])
 
 
@@ -1794,8 +1476,8 @@ def e0_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_C = _K_vertical_C(p)
-    out_g = _g_vertical_g(theta, p)
+    out_C = _elastic_force_full_C(theta, p)[[0, 2, 4], [0, 2, 4]]
+    out_g = _g_horizontal_g(theta, p)[[1, 2, 3, 4, 6, 8], [0]]
     out_e0 = -ca.mtimes(out_C, out_g[3:, :])
     return ca.Function("e0_vertical", [theta, p], [out_e0], ["theta", "p"], ["e0"])
 
@@ -1812,7 +1494,7 @@ def Y_vertical() -> ca.Function:
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
     out_W = _Y_vertical_W(p)
-    out_C = _K_vertical_C(p)
+    out_C = _elastic_force_full_C(theta, p)[[0, 2, 4], [0, 2, 4]]
     K22 = ca.SX(3, 3)
     K22[[0, 1, 2], [0, 1, 2]] = spd_inverse(out_C[[0, 1, 2], [0, 1, 2]])
     out_Y = ca.mtimes(out_W, K22)

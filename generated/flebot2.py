@@ -258,50 +258,42 @@ def _M_full_M(q: ca.SX, p: ca.SX) -> ca.SX:
     x44 = w3*x38
     x45 = s_theta2*w3
     x46 = -x17*x43 + x18*x44 + x29*x45 + x32*x45
-    x47 = -c_theta2*w2*x24 + m2*w2*x40 + m3*w3*x40 - x20*x43 + x46
-    x48 = c_theta2*m2
-    x49 = -w2*x48 - x44
-    x50 = v2*x48 + x25
-    x51 = m3*s_theta2*s_theta3*w3 - x28*x43
-    x52 = m3*s_theta3
-    x53 = v3*x52
-    x54 = c_theta2*x29 + c_theta2*x32 + s_theta2*x17 - s_theta2*x53 + x27 + x39
-    x55 = x0 + x5
-    x56 = x22 + x30 + x33 - x35 + x55
-    x57 = x17 - x53
-    x58 = x20 + x24 + x57
-    x59 = v2*x52 + x15 + x21
+    x47 = c_theta2*m2
+    x48 = m3*s_theta3
+    x49 = v3*x48
+    x50 = x0 + x5
+    x51 = x17 - x49
     out = ca.SX(7, 7)
     out[0, 0] = Ia1 + 4*c_theta2*s_theta2*x16*x7 + c_theta3*v3*x41 + l3*s_theta3*x41 + m2*w2**2 + m3*w3**2 - s_theta2*x19*x39 - x0*x37 - x0*x7 + x0 - x1*x11 + 4*x1*x17*x18 - x1*x23 + x1*x3 + x1*x31 + x1*x34 + x1*x36 + x1*x4 - x1*x9 + x10*x12 - x10 - x12*x6 + x13*x17*x40 - x14*x16 - x17*x19 + x25*x26 + x26*x27 + x37*x5 + x42 + x5*x7 + x6
-    out[0, 1] = x47
+    out[0, 1] = -c_theta2*w2*x24 + m2*w2*x40 + m3*w3*x40 - x20*x43 + x46
+    out[1, 0] = out[0, 1]
     out[0, 2] = x46
-    out[0, 3] = x49
-    out[0, 4] = x50
-    out[0, 5] = x51
-    out[0, 6] = x54
-    out[1, 0] = x47
-    out[1, 1] = Ia2 + x3 + x31 + x34 + x4 + x42 + x55
-    out[1, 2] = x56
-    out[1, 3] = x58
-    out[1, 5] = x59
-    out[2, 0] = x46
-    out[2, 1] = x56
-    out[2, 2] = Ia3 + x55
-    out[2, 3] = x57
+    out[2, 0] = out[0, 2]
+    out[0, 3] = -w2*x47 - x44
+    out[3, 0] = out[0, 3]
+    out[0, 4] = v2*x47 + x25
+    out[4, 0] = out[0, 4]
+    out[0, 5] = m3*s_theta2*s_theta3*w3 - x28*x43
+    out[5, 0] = out[0, 5]
+    out[0, 6] = c_theta2*x29 + c_theta2*x32 + s_theta2*x17 - s_theta2*x49 + x27 + x39
+    out[6, 0] = out[0, 6]
+    out[1, 1] = Ia2 + x3 + x31 + x34 + x4 + x42 + x50
+    out[1, 2] = x22 + x30 + x33 - x35 + x50
+    out[2, 1] = out[1, 2]
+    out[1, 3] = x20 + x24 + x51
+    out[3, 1] = out[1, 3]
+    out[1, 5] = v2*x48 + x15 + x21
+    out[5, 1] = out[1, 5]
+    out[2, 2] = Ia3 + x50
+    out[2, 3] = x51
+    out[3, 2] = out[2, 3]
     out[2, 5] = x15
-    out[3, 0] = x49
-    out[3, 1] = x58
-    out[3, 2] = x57
+    out[5, 2] = out[2, 5]
     out[3, 3] = m2 + m3
     out[3, 5] = x28
-    out[4, 0] = x50
+    out[5, 3] = out[3, 5]
     out[4, 4] = m2
-    out[5, 0] = x51
-    out[5, 1] = x59
-    out[5, 2] = x15
-    out[5, 3] = x28
     out[5, 5] = m3
-    out[6, 0] = x54
     out[6, 6] = m3
     return out
 
@@ -351,21 +343,20 @@ def _elastic_force_full_C(theta: ca.SX, p: ca.SX) -> ca.SX:
     x1 = l2**3*x0/3
     x2 = l2**2*l3*x0
     x3 = x2/2
-    x4 = c_theta3*x3 + x1
-    x5 = l3**3/(3*EI3)
-    x6 = l2*l3**2
-    x7 = x0*x6
-    x8 = x6/GJ2
-    x9 = c_theta3**2
+    x4 = l3**3/(3*EI3)
+    x5 = l2*l3**2
+    x6 = x0*x5
+    x7 = x5/GJ2
+    x8 = c_theta3**2
     out = ca.SX(4, 4)
     out[0, 0] = x1
     out[0, 2] = x3
+    out[2, 0] = out[0, 2]
     out[1, 1] = x1
-    out[1, 3] = x4
-    out[2, 0] = x3
-    out[2, 2] = x5 + x7
-    out[3, 1] = x4
-    out[3, 3] = c_theta3*x2 + x1 + x5 + x7*x9 - x8*x9 + x8
+    out[1, 3] = c_theta3*x3 + x1
+    out[3, 1] = out[1, 3]
+    out[2, 2] = x4 + x6
+    out[3, 3] = c_theta3*x2 + x1 + x4 + x6*x8 - x7*x8 + x7
     return out
 
 
@@ -400,37 +391,31 @@ def _M_lin_full_M(theta: ca.SX, p: ca.SX) -> ca.SX:
     x13 = s_theta2*x7
     x14 = x10 + x5 + x6
     x15 = l2*m2
-    x16 = s_theta2*x15
-    x17 = l3*m3
-    x18 = c_theta3*x17
-    x19 = s_theta2*x18 + x11*x17 + x13
-    x20 = x1 + x9
-    x21 = x15 + x18 + x7
-    x22 = x17 + x8
-    x23 = c_theta3*m3
+    x16 = l3*m3
+    x17 = c_theta3*x16
     out = ca.SX(7, 7)
     out[0, 0] = Ia1 + c_theta3*s_theta2*x1*x12 + l3*x12*x13 - x0*x10 - x0*x5 - x0*x6 + x1*x3 + x14 - 2*x2*x3 + x2
-    out[0, 4] = x16
-    out[0, 6] = x19
+    out[0, 4] = s_theta2*x15
+    out[4, 0] = out[0, 4]
+    out[0, 6] = s_theta2*x17 + x11*x16 + x13
+    out[6, 0] = out[0, 6]
     out[1, 1] = Ia2 + x1 + x14
-    out[1, 2] = x20
-    out[1, 3] = x21
-    out[1, 5] = x22
-    out[2, 1] = x20
+    out[1, 2] = x1 + x9
+    out[2, 1] = out[1, 2]
+    out[1, 3] = x15 + x17 + x7
+    out[3, 1] = out[1, 3]
+    out[1, 5] = x16 + x8
+    out[5, 1] = out[1, 5]
     out[2, 2] = Ia3 + x1
-    out[2, 3] = x18
-    out[2, 5] = x17
-    out[3, 1] = x21
-    out[3, 2] = x18
+    out[2, 3] = x17
+    out[3, 2] = out[2, 3]
+    out[2, 5] = x16
+    out[5, 2] = out[2, 5]
     out[3, 3] = m2 + m3
-    out[3, 5] = x23
-    out[4, 0] = x16
+    out[3, 5] = c_theta3*m3
+    out[5, 3] = out[3, 5]
     out[4, 4] = m2
-    out[5, 1] = x22
-    out[5, 2] = x17
-    out[5, 3] = x23
     out[5, 5] = m3
-    out[6, 0] = x19
     out[6, 6] = m3
     return out
 
@@ -553,148 +538,8 @@ def _root_moments_W(theta: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _M_horizontal_M(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 3x3 matrix of M_horizontal_M (its common subexpressions x0, ...)."""
-    theta2 = theta[1]
-    theta3 = theta[2]
-    c_theta2 = ca.cos(theta2)
-    s_theta2 = ca.sin(theta2)
-    c_theta3 = ca.cos(theta3)
-    s_theta3 = ca.sin(theta3)
-    l2 = p[0]
-    l3 = p[1]
-    m2 = p[6]
-    m3 = p[7]
-    Ia1 = p[11]
-    x0 = l2**2
-    x1 = m2*x0
-    x2 = m3*x0
-    x3 = l3*m3
-    x4 = c_theta3*x3
-    x5 = 2*l2*x4
-    x6 = c_theta2**2
-    x7 = l3**2*m3
-    x8 = x6*x7
-    x9 = c_theta3**2
-    x10 = l2*s_theta2
-    x11 = m3*x10
-    x12 = c_theta2*s_theta3
-    x13 = 2*x12
-    x14 = m2*x10
-    x15 = s_theta2*x4 + x11 + x12*x3
-    out = ca.SX(3, 3)
-    out[0, 0] = Ia1 + c_theta3*s_theta2*x13*x7 + l3*x11*x13 - x1*x6 + x1 - x2*x6 + x2 - x5*x6 + x5 + x7*x9 - 2*x8*x9 + x8
-    out[0, 1] = x14
-    out[0, 2] = x15
-    out[1, 0] = x14
-    out[1, 1] = m2
-    out[2, 0] = x15
-    out[2, 2] = m3
-    return out
-
-
-def _K_horizontal_C(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 2x2 matrix of K_horizontal_C (its common subexpressions x0, ...)."""
-    theta3 = theta[2]
-    c_theta3 = ca.cos(theta3)
-    l2 = p[0]
-    l3 = p[1]
-    EI2 = p[2]
-    EI3 = p[3]
-    GJ2 = p[4]
-    x0 = 1/EI2
-    x1 = l2**3*x0/3
-    x2 = c_theta3*l2**2*l3*x0
-    x3 = x1 + x2/2
-    x4 = l2*l3**2
-    x5 = x4/GJ2
-    x6 = c_theta3**2
-    out = ca.SX(2, 2)
-    out[0, 0] = x1
-    out[0, 1] = x3
-    out[1, 0] = x3
-    out[1, 1] = x0*x4*x6 + x1 + x2 - x5*x6 + x5 + l3**3/(3*EI3)
-    return out
-
-
-def _g_horizontal_g() -> ca.SX:
-    """The 3x1 matrix of g_horizontal_g (its common subexpressions x0, ...)."""
-    out = ca.SX(3, 1)
-    return out
-
-
-def _Y_horizontal_W(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 2x2 matrix of Y_horizontal_W (its common subexpressions x0, ...)."""
-    theta3 = theta[2]
-    c_theta3 = ca.cos(theta3)
-    l2 = p[0]
-    l3 = p[1]
-    out = ca.SX(2, 2)
-    out[0, 0] = l2
-    out[0, 1] = c_theta3*l3 + l2
-    out[1, 1] = l3
-    return out
-
-
-def _M_vertical_M(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 4x4 matrix of M_vertical_M (its common subexpressions x0, ...)."""
-    theta3 = theta[2]
-    c_theta3 = ca.cos(theta3)
-    l2 = p[0]
-    l3 = p[1]
-    m2 = p[6]
-    m3 = p[7]
-    Ia2 = p[12]
-    Ia3 = p[13]
-    x0 = l2**2
-    x1 = l3**2*m3
-    x2 = l2*m3
-    x3 = c_theta3*x2
-    x4 = l3*x3
-    x5 = x1 + x4
-    x6 = l3*m3
-    x7 = c_theta3*x6
-    x8 = l2*m2 + x2 + x7
-    x9 = x3 + x6
-    x10 = c_theta3*m3
-    out = ca.SX(4, 4)
-    out[0, 0] = Ia2 + m2*x0 + m3*x0 + x1 + 2*x4
-    out[0, 1] = x5
-    out[0, 2] = x8
-    out[0, 3] = x9
-    out[1, 0] = x5
-    out[1, 1] = Ia3 + x1
-    out[1, 2] = x7
-    out[1, 3] = x6
-    out[2, 0] = x8
-    out[2, 1] = x7
-    out[2, 2] = m2 + m3
-    out[2, 3] = x10
-    out[3, 0] = x9
-    out[3, 1] = x6
-    out[3, 2] = x10
-    out[3, 3] = m3
-    return out
-
-
-def _K_vertical_C(p: ca.SX) -> ca.SX:
-    """The 2x2 matrix of K_vertical_C (its common subexpressions x0, ...)."""
-    l2 = p[0]
-    l3 = p[1]
-    EI2 = p[2]
-    EI3 = p[3]
-    x0 = 1/EI2
-    x1 = l2**2*l3*x0/2
-    out = ca.SX(2, 2)
-    out[0, 0] = l2**3*x0/3
-    out[0, 1] = x1
-    out[1, 0] = x1
-    out[1, 1] = l2*l3**2*x0 + l3**3/(3*EI3)
-    return out
-
-
-def _g_vertical_g(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 4x1 matrix of g_vertical_g (its common subexpressions x0, ...)."""
+def _g_horizontal_g(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 7x1 matrix of g_horizontal_g (its common subexpressions x0, ...)."""
     theta2 = theta[1]
     theta3 = theta[2]
     c_theta2 = ca.cos(theta2)
@@ -712,11 +557,24 @@ def _g_vertical_g(theta: ca.SX, p: ca.SX) -> ca.SX:
     x3 = c_theta2*g*m3*s_theta3
     x4 = c_theta3*x2
     x5 = l3*x3 + l3*x4
-    out = ca.SX(4, 1)
-    out[0, 0] = -l2*x1 - l2*x2 - x5
-    out[1, 0] = -x5
-    out[2, 0] = -x1 - x2
-    out[3, 0] = -x3 - x4
+    out = ca.SX(7, 1)
+    out[1, 0] = -l2*x1 - l2*x2 - x5
+    out[2, 0] = -x5
+    out[3, 0] = -x1 - x2
+    out[5, 0] = -x3 - x4
+    return out
+
+
+def _Y_horizontal_W(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 2x2 matrix of Y_horizontal_W (its common subexpressions x0, ...)."""
+    theta3 = theta[2]
+    c_theta3 = ca.cos(theta3)
+    l2 = p[0]
+    l3 = p[1]
+    out = ca.SX(2, 2)
+    out[0, 0] = l2
+    out[0, 1] = c_theta3*l3 + l2
+    out[1, 1] = l3
     return out
 
 
@@ -961,7 +819,7 @@ def M_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_M = _M_horizontal_M(theta, p)
+    out_M = _M_lin_full_M(theta, p)[[0, 4, 6], [0, 4, 6]]
     return ca.Function("M_horizontal", [theta, p], [out_M], ["theta", "p"], ["M"])
 
 
@@ -976,7 +834,7 @@ def K_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_C = _K_horizontal_C(theta, p)
+    out_C = _elastic_force_full_C(theta, p)[[1, 3], [1, 3]]
     out_K = ca.SX(3, 3)
     out_K[[1, 2], [1, 2]] = spd_inverse(out_C[[0, 1], [0, 1]])
     return ca.Function("K_horizontal", [theta, p], [out_K], ["theta", "p"], ["K"])
@@ -993,7 +851,7 @@ def compliance_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_C = _K_horizontal_C(theta, p)
+    out_C = _elastic_force_full_C(theta, p)[[1, 3], [1, 3]]
     return ca.Function("compliance_horizontal", [theta, p], [out_C], ["theta", "p"], ["C"])
 
 
@@ -1008,7 +866,7 @@ def g_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_g = _g_horizontal_g()
+    out_g = _g_horizontal_g(theta, p)[[0, 4, 6], [0]]
     return ca.Function("g_horizontal", [theta, p], [out_g], ["theta", "p"], ["g"])
 
 
@@ -1023,8 +881,8 @@ def e0_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_C = _K_horizontal_C(theta, p)
-    out_g = _g_horizontal_g()
+    out_C = _elastic_force_full_C(theta, p)[[1, 3], [1, 3]]
+    out_g = _g_horizontal_g(theta, p)[[0, 4, 6], [0]]
     out_e0 = -ca.mtimes(out_C, out_g[1:, :])
     return ca.Function("e0_horizontal", [theta, p], [out_e0], ["theta", "p"], ["e0"])
 
@@ -1041,7 +899,7 @@ def Y_horizontal() -> ca.Function:
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
     out_W = _Y_horizontal_W(theta, p)
-    out_C = _K_horizontal_C(theta, p)
+    out_C = _elastic_force_full_C(theta, p)[[1, 3], [1, 3]]
     K22 = ca.SX(2, 2)
     K22[[0, 1], [0, 1]] = spd_inverse(out_C[[0, 1], [0, 1]])
     out_Y = ca.mtimes(out_W, K22)
@@ -1059,7 +917,7 @@ def M_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_M = _M_vertical_M(theta, p)
+    out_M = _M_lin_full_M(theta, p)[[1, 2, 3, 5], [1, 2, 3, 5]]
     return ca.Function("M_vertical", [theta, p], [out_M], ["theta", "p"], ["M"])
 
 
@@ -1074,7 +932,7 @@ def K_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_C = _K_vertical_C(p)
+    out_C = _elastic_force_full_C(theta, p)[[0, 2], [0, 2]]
     out_K = ca.SX(4, 4)
     out_K[[2, 3], [2, 3]] = spd_inverse(out_C[[0, 1], [0, 1]])
     return ca.Function("K_vertical", [theta, p], [out_K], ["theta", "p"], ["K"])
@@ -1091,7 +949,7 @@ def compliance_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_C = _K_vertical_C(p)
+    out_C = _elastic_force_full_C(theta, p)[[0, 2], [0, 2]]
     return ca.Function("compliance_vertical", [theta, p], [out_C], ["theta", "p"], ["C"])
 
 
@@ -1106,7 +964,7 @@ def g_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_g = _g_vertical_g(theta, p)
+    out_g = _g_horizontal_g(theta, p)[[1, 2, 3, 5], [0]]
     return ca.Function("g_vertical", [theta, p], [out_g], ["theta", "p"], ["g"])
 
 
@@ -1121,8 +979,8 @@ def e0_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_C = _K_vertical_C(p)
-    out_g = _g_vertical_g(theta, p)
+    out_C = _elastic_force_full_C(theta, p)[[0, 2], [0, 2]]
+    out_g = _g_horizontal_g(theta, p)[[1, 2, 3, 5], [0]]
     out_e0 = -ca.mtimes(out_C, out_g[2:, :])
     return ca.Function("e0_vertical", [theta, p], [out_e0], ["theta", "p"], ["e0"])
 
@@ -1139,7 +997,7 @@ def Y_vertical() -> ca.Function:
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
     out_W = _Y_vertical_W(p)
-    out_C = _K_vertical_C(p)
+    out_C = _elastic_force_full_C(theta, p)[[0, 2], [0, 2]]
     K22 = ca.SX(2, 2)
     K22[[0, 1], [0, 1]] = spd_inverse(out_C[[0, 1], [0, 1]])
     out_Y = ca.mtimes(out_W, K22)
