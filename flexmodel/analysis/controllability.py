@@ -444,11 +444,17 @@ def _krylov_numbers(sub: Subsystem, M: np.ndarray, K: np.ndarray) -> dict[str, n
     }
 
 
-def _sigma_numbers(sub: Subsystem, M: np.ndarray, K: np.ndarray) -> dict[str, np.ndarray]:
-    """The outputs of :func:`sigma_function` for batches of M and K (N, n, n), in numbers."""
+def _sigma_numbers(
+    sub: Subsystem, M: np.ndarray, K: np.ndarray, scaled: bool = True
+) -> dict[str, np.ndarray]:
+    """The outputs of :func:`sigma_function` for batches of M and K (N, n, n), in numbers.
+
+    ``scaled=False`` leaves out the time-scaled singular values (half the SVDs).
+    """
     kr = _krylov_numbers(sub, M, K)
     out: dict[str, np.ndarray] = {}
-    for C, name in ((kr["C2"], ""), (kr["C2s"], "_scaled")):
+    pairs = ((kr["C2"], ""), (kr["C2s"], "_scaled")) if scaled else ((kr["C2"], ""),)
+    for C, name in pairs:
         sv = relative_sv(C)
         with np.errstate(invalid="ignore", divide="ignore"):
             ratio = np.where(sv[:, 0] > 0, sv[:, -1] / sv[:, 0], np.nan)
@@ -513,6 +519,7 @@ def sigma_grid(
     b: np.ndarray | None = None,
     params: Parameters | None = None,
     plane: Plane | None = None,
+    scaled: bool = True,
 ) -> dict[str, np.ndarray]:
     """Vectorised :func:`sigma` over arrays of the plane's varying joints (radians).
 
@@ -534,6 +541,9 @@ def sigma_grid(
         The parameters (default: the model's defaults).
     plane : Plane, optional
         The plane (default: the model's default plane).
+    scaled : bool, optional
+        Also the time-scaled ``sigma_scaled``, ``ratio_scaled`` (default True; for
+        ``m > 2`` leaving them out halves the work).
 
     Returns
     -------
@@ -558,7 +568,7 @@ def sigma_grid(
     res = {}
     if sub.n_elastic > 2:
         M, K = batch_matrices(sub, th.reshape(n, -1), pvec)
-        for key, arr in _sigma_numbers(sub, M, K).items():
+        for key, arr in _sigma_numbers(sub, M, K, scaled).items():
             res[key] = arr.reshape(shape + arr.shape[1:])
         return res
     f = sigma_function(sub).map(n, "serial")

@@ -97,17 +97,17 @@ def min_ratio(
     use = [j for j in plane.vary if j in sub.configuration]
     if len(plane.vary) == 2 and len(use) == 2:
         A, B = np.meshgrid(t, t, indexing="ij")
-        g = sigma_grid(sub, A, B, params, plane)
+        g = sigma_grid(sub, A, B, params, plane, scaled=False)
         k = np.unravel_index(int(np.nanargmin(g["ratio"])), A.shape)
         return float(g["ratio"][k]), float(A[k]), float(B[k])
     if len(plane.vary) == 2:
         # the model depends on one of the two angles only: scan that one
         other = 1 if plane.vary[1] in use or not use else 0
         arrays = [np.zeros_like(t), t] if other == 1 else [t, np.zeros_like(t)]
-        g = sigma_grid(sub, arrays[0], arrays[1], params, plane)
+        g = sigma_grid(sub, arrays[0], arrays[1], params, plane, scaled=False)
         j = int(np.nanargmin(g["ratio"]))
         return float(g["ratio"][j]), float(arrays[0][j]), float(arrays[1][j])
-    g = sigma_grid(sub, t, None, params, plane)
+    g = sigma_grid(sub, t, None, params, plane, scaled=False)
     j = int(np.nanargmin(g["ratio"]))
     return float(g["ratio"][j]), math.nan, float(t[j])
 

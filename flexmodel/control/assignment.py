@@ -15,7 +15,6 @@ from dataclasses import dataclass
 from itertools import permutations
 
 import numpy as np
-import scipy.optimize
 
 from flexmodel.core.model import Config, Subsystem
 from flexmodel.core.params import Parameters
@@ -148,7 +147,10 @@ def assign_modes(poles: np.ndarray, score: np.ndarray) -> dict[str, np.ndarray]:
         pick = np.take_along_axis(top, perms[np.argmax(sums, axis=0)], axis=1)
     else:  # the same maximum by the Hungarian method, point by point
         for k in range(N):
-            rows, cols = scipy.optimize.linear_sum_assignment(-ftop[k])
+            # (imported here: scipy.optimize costs every command 0.3 s to import)
+            from scipy.optimize import linear_sum_assignment
+
+            rows, cols = linear_sum_assignment(-ftop[k])
             pick[k, rows] = top[k, cols]
     chosen = np.take_along_axis(poles, pick, axis=1)
     real, imag = chosen.real.copy(), np.abs(chosen.imag)
