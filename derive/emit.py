@@ -41,6 +41,8 @@ class Slice:
     parent: sp.Matrix
     rows: tuple[int, ...]
     cols: tuple[int, ...]
+    #: the parent's builder is ``_<name>`` (when no plain Function names it first)
+    name: str | None = None
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -207,12 +209,14 @@ class _Builders:
         self.by_key: dict[sp.ImmutableMatrix, _Builder] = {}
         self.names: set[str] = set()
 
-    def get(self, spec: FunctionSpec, out_name: str, mat: sp.Matrix) -> _Builder:
+    def get(
+        self, spec: FunctionSpec, out_name: str, mat: sp.Matrix, name: str | None = None
+    ) -> _Builder:
         key = sp.ImmutableMatrix(mat)
         if key in self.by_key:
             return self.by_key[key]
         inputs = self._inputs(mat, spec)
-        name = f"_{spec.name}_{out_name}"
+        name = f"_{name or f'{spec.name}_{out_name}'}"
         while name in self.names:
             name += "_"
         self.names.add(name)
@@ -255,7 +259,7 @@ def _factory_source(spec: FunctionSpec, builders: _Builders) -> str:
         out_names.append(local)
         shapes.append(mat.shape)
         if isinstance(mat, Slice):
-            call = _call(builders.get(spec, name, mat.parent), spec.inputs)
+            call = _call(builders.get(spec, name, mat.parent, mat.name), spec.inputs)
             if (mat.rows, mat.cols) != tuple(tuple(range(k)) for k in mat.parent.shape):
                 call += f"[{list(mat.rows)!r}, {list(mat.cols)!r}]"
         else:
@@ -307,6 +311,12 @@ def emit_module(header: str, preamble: str, specs: Sequence[FunctionSpec]) -> st
     size and its derivation grow with the matrices, not with the Functions.
     """
     builders = _Builders([i for s in specs for i in s.inputs])
+    # a matrix that is all of a plain Function (one output, nothing after) is named after it
+    for s in specs:
+        if s.returns is None and not s.post and len(s.outputs) == 1:
+            out_name, mat = s.outputs[0]
+            if not isinstance(mat, Slice):
+                builders.get(s, out_name, mat, s.name)
     factories = [_factory_source(s, builders) for s in specs]
     printer = CasadiPrinter()
     parts = [header.rstrip() + "\n", preamble.rstrip() + "\n"]

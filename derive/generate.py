@@ -312,9 +312,9 @@ def specs(model: ChainModel, say: Callable[[str], None]) -> tuple[list[emit.Func
         # the blocks' M, C and g are slices of the whole model's, printed once
         idx = tuple(b.indices)
         e_idx = tuple(i - nj for i in idx if i >= nj)
-        mats["M"] = emit.Slice(model.M_lin, idx, idx)
-        mats["C"] = emit.Slice(model.compliance, e_idx, e_idx)
-        mats["g"] = emit.Slice(model.g_lin, idx, (0,))
+        mats["M"] = emit.Slice(model.M_lin, idx, idx, "M_lin_full")
+        mats["C"] = emit.Slice(model.compliance, e_idx, e_idx, "compliance")
+        mats["g"] = emit.Slice(model.g_lin, idx, (0,), "g_lin")
         nb, bj = len(b.indices), b.n_joints
         coords = ", ".join(str(q[i]) for i in b.indices)
         s = b.name

@@ -244,8 +244,8 @@ def L_vertical() -> ca.DM:
     return ca.DM([[1, 0, 0], [0, 1, 0], [0, 0, 1], [0, 0, 0], [0, 0, 0], [0, 0, 0]])
 
 
-def _M_full_M(q: ca.SX, p: ca.SX) -> ca.SX:
-    """The 10x10 matrix of M_full_M (its common subexpressions x0, ...)."""
+def _M_full(q: ca.SX, p: ca.SX) -> ca.SX:
+    """The 10x10 matrix of M_full (its common subexpressions x0, ...)."""
     theta2 = q[1]
     theta3 = q[2]
     theta4 = q[3]
@@ -530,8 +530,8 @@ def _M_full_M(q: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _g_full_g(q: ca.SX, p: ca.SX) -> ca.SX:
-    """The 10x1 matrix of g_full_g (its common subexpressions x0, ...)."""
+def _g_full(q: ca.SX, p: ca.SX) -> ca.SX:
+    """The 10x1 matrix of g_full (its common subexpressions x0, ...)."""
     theta2 = q[1]
     theta3 = q[2]
     theta4 = q[3]
@@ -580,91 +580,8 @@ def _g_full_g(q: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _elastic_force_full_C(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 6x6 matrix of elastic_force_full_C (its common subexpressions x0, ...)."""
-    theta3 = theta[2]
-    theta4 = theta[3]
-    c_theta3 = ca.cos(theta3)
-    s_theta3 = ca.sin(theta3)
-    c_theta4 = ca.cos(theta4)
-    s_theta4 = ca.sin(theta4)
-    l2 = p[0]
-    l3 = p[1]
-    EI2 = p[2]
-    EI3 = p[3]
-    GJ2 = p[4]
-    GJ3 = p[5]
-    l4 = p[17]
-    EI4 = p[18]
-    x0 = 1/EI2
-    x1 = l2**3*x0/3
-    x2 = l2**2*x0
-    x3 = x2/2
-    x4 = l3*x3
-    x5 = l4*x3
-    x6 = c_theta3*x4 + x1
-    x7 = c_theta3*c_theta4
-    x8 = s_theta3*s_theta4
-    x9 = x5*x7 - x5*x8
-    x10 = 1/EI3
-    x11 = l3**3*x10/3
-    x12 = l3**2
-    x13 = l2*x12
-    x14 = x0*x13
-    x15 = l2*x0
-    x16 = l3*l4
-    x17 = x15*x16
-    x18 = l4*x10*x12
-    x19 = x18/2
-    x20 = 1/GJ2
-    x21 = x13*x20
-    x22 = c_theta3*x2
-    x23 = c_theta3**2
-    x24 = l3*x22 + x1 + x11 + x14*x23 - x21*x23 + x21
-    x25 = l2*x20
-    x26 = x16*x25
-    x27 = c_theta4*x26
-    x28 = c_theta4*x17*x23
-    x29 = x23*x27
-    x30 = c_theta3*x8
-    x31 = x26*x30
-    x32 = x17*x30
-    x33 = l4**2
-    x34 = l3*x33
-    x35 = x10*x34
-    x36 = x15*x33
-    x37 = x36 + l4**3/(3*EI4)
-    x38 = x34/GJ3
-    x39 = x25*x33
-    x40 = x23*x39
-    x41 = c_theta4**2
-    x42 = x23*x36
-    x43 = 2*x41
-    x44 = 2*x7*x8
-    out = ca.SX(6, 6)
-    out[0, 0] = x1
-    out[0, 2] = x4
-    out[2, 0] = out[0, 2]
-    out[0, 4] = x5
-    out[4, 0] = out[0, 4]
-    out[1, 1] = x1
-    out[1, 3] = x6
-    out[3, 1] = out[1, 3]
-    out[1, 5] = x6 + x9
-    out[5, 1] = out[1, 5]
-    out[2, 2] = x11 + x14
-    out[2, 4] = x17 + x19
-    out[4, 2] = out[2, 4]
-    out[3, 3] = x24
-    out[3, 5] = c_theta4*x19 + x24 + x27 + x28 - x29 + x31 - x32 + x9
-    out[5, 3] = out[3, 5]
-    out[4, 4] = x35 + x37
-    out[5, 5] = c_theta4*l4*x22 + c_theta4*x18 - l4*x2*x8 + x24 + 2*x27 + 2*x28 - 2*x29 + 2*x31 - 2*x32 + x35*x41 - x36*x41 - x36*x44 + x37 - x38*x41 + x38 + x39*x41 + x39*x44 - x40*x43 + x40 + x42*x43 - x42
-    return out
-
-
-def _M_lin_full_M(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 10x10 matrix of M_lin_full_M (its common subexpressions x0, ...)."""
+def _M_lin_full(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 10x10 matrix of M_lin_full (its common subexpressions x0, ...)."""
     theta2 = theta[1]
     theta3 = theta[2]
     theta4 = theta[3]
@@ -810,48 +727,91 @@ def _M_lin_full_M(theta: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _energy_V(q: ca.SX, p: ca.SX) -> ca.SX:
-    """The 1x1 matrix of energy_V (its common subexpressions x0, ...)."""
-    theta2 = q[1]
-    theta3 = q[2]
-    theta4 = q[3]
-    v2 = q[4]
-    v3 = q[6]
-    v4 = q[8]
-    c_theta2 = ca.cos(theta2)
-    s_theta2 = ca.sin(theta2)
+def _compliance(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 6x6 matrix of compliance (its common subexpressions x0, ...)."""
+    theta3 = theta[2]
+    theta4 = theta[3]
     c_theta3 = ca.cos(theta3)
     s_theta3 = ca.sin(theta3)
     c_theta4 = ca.cos(theta4)
     s_theta4 = ca.sin(theta4)
     l2 = p[0]
     l3 = p[1]
-    m2 = p[6]
-    m3 = p[7]
+    EI2 = p[2]
+    EI3 = p[3]
+    GJ2 = p[4]
+    GJ3 = p[5]
     l4 = p[17]
-    m4 = p[20]
-    g = p[23]
-    x0 = s_theta2*v2
-    x1 = g*x0
-    x2 = c_theta2*g
-    x3 = s_theta3*v3
-    x4 = m4*x2
-    x5 = g*s_theta2
-    x6 = m3*x5
-    x7 = c_theta3*v3
-    x8 = m4*x5
-    x9 = l3*s_theta3
-    x10 = s_theta3*x4
-    x11 = c_theta4*v4
-    x12 = l4*s_theta4
-    x13 = c_theta3*x8
-    out = ca.SX(1, 1)
-    out[0, 0] = c_theta2*c_theta3*c_theta4*g*l4*m4 + c_theta2*c_theta3*g*l3*m3 + c_theta2*c_theta3*g*l3*m4 + c_theta2*g*l2*m2 + c_theta2*g*l2*m3 + c_theta2*g*l2*m4 - c_theta3*s_theta4*v4*x4 - c_theta4*l4*s_theta3*x8 - g*m2*x0 + g*m4*s_theta2*s_theta3*s_theta4*v4 - m3*x1 - m3*x2*x3 - m4*x1 - x10*x11 - x10*x12 - x11*x13 - x12*x13 - x3*x4 - x6*x7 - x6*x9 - x7*x8 - x8*x9
+    EI4 = p[18]
+    x0 = 1/EI2
+    x1 = l2**3*x0/3
+    x2 = l2**2*x0
+    x3 = x2/2
+    x4 = l3*x3
+    x5 = l4*x3
+    x6 = c_theta3*x4 + x1
+    x7 = c_theta3*c_theta4
+    x8 = s_theta3*s_theta4
+    x9 = x5*x7 - x5*x8
+    x10 = 1/EI3
+    x11 = l3**3*x10/3
+    x12 = l3**2
+    x13 = l2*x12
+    x14 = x0*x13
+    x15 = l2*x0
+    x16 = l3*l4
+    x17 = x15*x16
+    x18 = l4*x10*x12
+    x19 = x18/2
+    x20 = 1/GJ2
+    x21 = x13*x20
+    x22 = c_theta3*x2
+    x23 = c_theta3**2
+    x24 = l3*x22 + x1 + x11 + x14*x23 - x21*x23 + x21
+    x25 = l2*x20
+    x26 = x16*x25
+    x27 = c_theta4*x26
+    x28 = c_theta4*x17*x23
+    x29 = x23*x27
+    x30 = c_theta3*x8
+    x31 = x26*x30
+    x32 = x17*x30
+    x33 = l4**2
+    x34 = l3*x33
+    x35 = x10*x34
+    x36 = x15*x33
+    x37 = x36 + l4**3/(3*EI4)
+    x38 = x34/GJ3
+    x39 = x25*x33
+    x40 = x23*x39
+    x41 = c_theta4**2
+    x42 = x23*x36
+    x43 = 2*x41
+    x44 = 2*x7*x8
+    out = ca.SX(6, 6)
+    out[0, 0] = x1
+    out[0, 2] = x4
+    out[2, 0] = out[0, 2]
+    out[0, 4] = x5
+    out[4, 0] = out[0, 4]
+    out[1, 1] = x1
+    out[1, 3] = x6
+    out[3, 1] = out[1, 3]
+    out[1, 5] = x6 + x9
+    out[5, 1] = out[1, 5]
+    out[2, 2] = x11 + x14
+    out[2, 4] = x17 + x19
+    out[4, 2] = out[2, 4]
+    out[3, 3] = x24
+    out[3, 5] = c_theta4*x19 + x24 + x27 + x28 - x29 + x31 - x32 + x9
+    out[5, 3] = out[3, 5]
+    out[4, 4] = x35 + x37
+    out[5, 5] = c_theta4*l4*x22 + c_theta4*x18 - l4*x2*x8 + x24 + 2*x27 + 2*x28 - 2*x29 + 2*x31 - 2*x32 + x35*x41 - x36*x41 - x36*x44 + x37 - x38*x41 + x38 + x39*x41 + x39*x44 - x40*x43 + x40 + x42*x43 - x42
     return out
 
 
-def _points_r(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 3x4 matrix of points_r (its common subexpressions x0, ...)."""
+def _points(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 3x4 matrix of points (its common subexpressions x0, ...)."""
     theta1 = theta[0]
     theta2 = theta[1]
     theta3 = theta[2]
@@ -907,8 +867,8 @@ def _points_r(theta: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _node_positions_r(q: ca.SX, p: ca.SX) -> ca.SX:
-    """The 3x3 matrix of node_positions_r (its common subexpressions x0, ...)."""
+def _node_positions(q: ca.SX, p: ca.SX) -> ca.SX:
+    """The 3x3 matrix of node_positions (its common subexpressions x0, ...)."""
     theta1 = q[0]
     theta2 = q[1]
     theta3 = q[2]
@@ -971,8 +931,8 @@ def _node_positions_r(q: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _root_moments_W(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 9x6 matrix of root_moments_W (its common subexpressions x0, ...)."""
+def _root_moments(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 9x6 matrix of root_moments (its common subexpressions x0, ...)."""
     theta3 = theta[2]
     theta4 = theta[3]
     c_theta3 = ca.cos(theta3)
@@ -1005,8 +965,48 @@ def _root_moments_W(theta: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _g_horizontal_g(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 10x1 matrix of g_horizontal_g (its common subexpressions x0, ...)."""
+def _energy_V(q: ca.SX, p: ca.SX) -> ca.SX:
+    """The 1x1 matrix of energy_V (its common subexpressions x0, ...)."""
+    theta2 = q[1]
+    theta3 = q[2]
+    theta4 = q[3]
+    v2 = q[4]
+    v3 = q[6]
+    v4 = q[8]
+    c_theta2 = ca.cos(theta2)
+    s_theta2 = ca.sin(theta2)
+    c_theta3 = ca.cos(theta3)
+    s_theta3 = ca.sin(theta3)
+    c_theta4 = ca.cos(theta4)
+    s_theta4 = ca.sin(theta4)
+    l2 = p[0]
+    l3 = p[1]
+    m2 = p[6]
+    m3 = p[7]
+    l4 = p[17]
+    m4 = p[20]
+    g = p[23]
+    x0 = s_theta2*v2
+    x1 = g*x0
+    x2 = c_theta2*g
+    x3 = s_theta3*v3
+    x4 = m4*x2
+    x5 = g*s_theta2
+    x6 = m3*x5
+    x7 = c_theta3*v3
+    x8 = m4*x5
+    x9 = l3*s_theta3
+    x10 = s_theta3*x4
+    x11 = c_theta4*v4
+    x12 = l4*s_theta4
+    x13 = c_theta3*x8
+    out = ca.SX(1, 1)
+    out[0, 0] = c_theta2*c_theta3*c_theta4*g*l4*m4 + c_theta2*c_theta3*g*l3*m3 + c_theta2*c_theta3*g*l3*m4 + c_theta2*g*l2*m2 + c_theta2*g*l2*m3 + c_theta2*g*l2*m4 - c_theta3*s_theta4*v4*x4 - c_theta4*l4*s_theta3*x8 - g*m2*x0 + g*m4*s_theta2*s_theta3*s_theta4*v4 - m3*x1 - m3*x2*x3 - m4*x1 - x10*x11 - x10*x12 - x11*x13 - x12*x13 - x3*x4 - x6*x7 - x6*x9 - x7*x8 - x8*x9
+    return out
+
+
+def _g_lin(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 10x1 matrix of g_lin (its common subexpressions x0, ...)."""
     theta2 = theta[1]
     theta3 = theta[2]
     theta4 = theta[3]
@@ -1097,7 +1097,7 @@ def M_full() -> ca.Function:
     """
     q = ca.SX.sym("q", 10)
     p = ca.SX.sym("p", 24)
-    out_M = _M_full_M(q, p)
+    out_M = _M_full(q, p)
     return ca.Function("M_full", [q, p], [out_M], ["q", "p"], ["M"])
 
 
@@ -1114,7 +1114,7 @@ def h_full() -> ca.Function:
     q = ca.SX.sym("q", 10)
     qd = ca.SX.sym("qd", 10)
     p = ca.SX.sym("p", 24)
-    out_M = _M_full_M(q, p)
+    out_M = _M_full(q, p)
     Mqd = ca.mtimes(out_M, qd)
     out_h = ca.jtimes(Mqd, q, qd) - 0.5 * ca.gradient(ca.dot(qd, Mqd), q)
     return ca.Function("h_full", [q, qd, p], [out_h], ["q", "qd", "p"], ["h"])
@@ -1131,7 +1131,7 @@ def g_full() -> ca.Function:
     """
     q = ca.SX.sym("q", 10)
     p = ca.SX.sym("p", 24)
-    out_g = _g_full_g(q, p)
+    out_g = _g_full(q, p)
     return ca.Function("g_full", [q, p], [out_g], ["q", "p"], ["g"])
 
 
@@ -1146,7 +1146,7 @@ def elastic_force_full() -> ca.Function:
     """
     q = ca.SX.sym("q", 10)
     p = ca.SX.sym("p", 24)
-    out_C = _elastic_force_full_C(q[:4], p)
+    out_C = _compliance(q[:4], p)
     K_e = ca.SX(6, 6)
     K_e[[1, 3, 5], [1, 3, 5]] = spd_inverse(out_C[[1, 3, 5], [1, 3, 5]])
     K_e[[0, 2, 4], [0, 2, 4]] = spd_inverse(out_C[[0, 2, 4], [0, 2, 4]])
@@ -1166,7 +1166,7 @@ def K_full() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_C = _elastic_force_full_C(theta, p)
+    out_C = _compliance(theta, p)
     out_K = ca.SX(10, 10)
     out_K[[5, 7, 9], [5, 7, 9]] = spd_inverse(out_C[[1, 3, 5], [1, 3, 5]])
     out_K[[4, 6, 8], [4, 6, 8]] = spd_inverse(out_C[[0, 2, 4], [0, 2, 4]])
@@ -1184,7 +1184,7 @@ def M_lin_full() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_M = _M_lin_full_M(theta, p)
+    out_M = _M_lin_full(theta, p)
     return ca.Function("M_lin_full", [theta, p], [out_M], ["theta", "p"], ["M"])
 
 
@@ -1199,7 +1199,7 @@ def compliance() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_C = _elastic_force_full_C(theta, p)
+    out_C = _compliance(theta, p)
     return ca.Function("compliance", [theta, p], [out_C], ["theta", "p"], ["C"])
 
 
@@ -1218,9 +1218,9 @@ def forward_dynamics() -> ca.Function:
     qd = ca.SX.sym("qd", 10)
     tau = ca.SX.sym("tau", 4)
     p = ca.SX.sym("p", 24)
-    out_M = _M_full_M(q, p)
-    out_g = _g_full_g(q, p)
-    out_C = _elastic_force_full_C(q[:4], p)
+    out_M = _M_full(q, p)
+    out_g = _g_full(q, p)
+    out_C = _compliance(q[:4], p)
     K_e = ca.SX(6, 6)
     K_e[[1, 3, 5], [1, 3, 5]] = spd_inverse(out_C[[1, 3, 5], [1, 3, 5]])
     K_e[[0, 2, 4], [0, 2, 4]] = spd_inverse(out_C[[0, 2, 4], [0, 2, 4]])
@@ -1248,9 +1248,9 @@ def energy() -> ca.Function:
     q = ca.SX.sym("q", 10)
     qd = ca.SX.sym("qd", 10)
     p = ca.SX.sym("p", 24)
-    out_M = _M_full_M(q, p)
+    out_M = _M_full(q, p)
     out_V = _energy_V(q, p)
-    out_C = _elastic_force_full_C(q[:4], p)
+    out_C = _compliance(q[:4], p)
     K_e = ca.SX(6, 6)
     K_e[[1, 3, 5], [1, 3, 5]] = spd_inverse(out_C[[1, 3, 5], [1, 3, 5]])
     K_e[[0, 2, 4], [0, 2, 4]] = spd_inverse(out_C[[0, 2, 4], [0, 2, 4]])
@@ -1271,7 +1271,7 @@ def points() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_r = _points_r(theta, p)
+    out_r = _points(theta, p)
     return ca.Function("points", [theta, p], [out_r], ["theta", "p"], ["r"])
 
 
@@ -1286,7 +1286,7 @@ def node_positions() -> ca.Function:
     """
     q = ca.SX.sym("q", 10)
     p = ca.SX.sym("p", 24)
-    out_r = _node_positions_r(q, p)
+    out_r = _node_positions(q, p)
     return ca.Function("node_positions", [q, p], [out_r], ["q", "p"], ["r"])
 
 
@@ -1301,7 +1301,7 @@ def root_moments() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_W = _root_moments_W(theta, p)
+    out_W = _root_moments(theta, p)
     return ca.Function("root_moments", [theta, p], [out_W], ["theta", "p"], ["W"])
 
 
@@ -1316,7 +1316,7 @@ def M_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_M = _M_lin_full_M(theta, p)[[0, 5, 7, 9], [0, 5, 7, 9]]
+    out_M = _M_lin_full(theta, p)[[0, 5, 7, 9], [0, 5, 7, 9]]
     return ca.Function("M_horizontal", [theta, p], [out_M], ["theta", "p"], ["M"])
 
 
@@ -1331,7 +1331,7 @@ def K_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_C = _elastic_force_full_C(theta, p)[[1, 3, 5], [1, 3, 5]]
+    out_C = _compliance(theta, p)[[1, 3, 5], [1, 3, 5]]
     out_K = ca.SX(4, 4)
     out_K[[1, 2, 3], [1, 2, 3]] = spd_inverse(out_C[[0, 1, 2], [0, 1, 2]])
     return ca.Function("K_horizontal", [theta, p], [out_K], ["theta", "p"], ["K"])
@@ -1348,7 +1348,7 @@ def compliance_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_C = _elastic_force_full_C(theta, p)[[1, 3, 5], [1, 3, 5]]
+    out_C = _compliance(theta, p)[[1, 3, 5], [1, 3, 5]]
     return ca.Function("compliance_horizontal", [theta, p], [out_C], ["theta", "p"], ["C"])
 
 
@@ -1363,7 +1363,7 @@ def g_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_g = _g_horizontal_g(theta, p)[[0, 5, 7, 9], [0]]
+    out_g = _g_lin(theta, p)[[0, 5, 7, 9], [0]]
     return ca.Function("g_horizontal", [theta, p], [out_g], ["theta", "p"], ["g"])
 
 
@@ -1378,8 +1378,8 @@ def e0_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_C = _elastic_force_full_C(theta, p)[[1, 3, 5], [1, 3, 5]]
-    out_g = _g_horizontal_g(theta, p)[[0, 5, 7, 9], [0]]
+    out_C = _compliance(theta, p)[[1, 3, 5], [1, 3, 5]]
+    out_g = _g_lin(theta, p)[[0, 5, 7, 9], [0]]
     out_e0 = -ca.mtimes(out_C, out_g[1:, :])
     return ca.Function("e0_horizontal", [theta, p], [out_e0], ["theta", "p"], ["e0"])
 
@@ -1396,7 +1396,7 @@ def Y_horizontal() -> ca.Function:
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
     out_W = _Y_horizontal_W(theta, p)
-    out_C = _elastic_force_full_C(theta, p)[[1, 3, 5], [1, 3, 5]]
+    out_C = _compliance(theta, p)[[1, 3, 5], [1, 3, 5]]
     K22 = ca.SX(3, 3)
     K22[[0, 1, 2], [0, 1, 2]] = spd_inverse(out_C[[0, 1, 2], [0, 1, 2]])
     out_Y = ca.mtimes(out_W, K22)
@@ -1414,7 +1414,7 @@ def M_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_M = _M_lin_full_M(theta, p)[[1, 2, 3, 4, 6, 8], [1, 2, 3, 4, 6, 8]]
+    out_M = _M_lin_full(theta, p)[[1, 2, 3, 4, 6, 8], [1, 2, 3, 4, 6, 8]]
     return ca.Function("M_vertical", [theta, p], [out_M], ["theta", "p"], ["M"])
 
 
@@ -1429,7 +1429,7 @@ def K_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_C = _elastic_force_full_C(theta, p)[[0, 2, 4], [0, 2, 4]]
+    out_C = _compliance(theta, p)[[0, 2, 4], [0, 2, 4]]
     out_K = ca.SX(6, 6)
     out_K[[3, 4, 5], [3, 4, 5]] = spd_inverse(out_C[[0, 1, 2], [0, 1, 2]])
     return ca.Function("K_vertical", [theta, p], [out_K], ["theta", "p"], ["K"])
@@ -1446,7 +1446,7 @@ def compliance_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_C = _elastic_force_full_C(theta, p)[[0, 2, 4], [0, 2, 4]]
+    out_C = _compliance(theta, p)[[0, 2, 4], [0, 2, 4]]
     return ca.Function("compliance_vertical", [theta, p], [out_C], ["theta", "p"], ["C"])
 
 
@@ -1461,7 +1461,7 @@ def g_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_g = _g_horizontal_g(theta, p)[[1, 2, 3, 4, 6, 8], [0]]
+    out_g = _g_lin(theta, p)[[1, 2, 3, 4, 6, 8], [0]]
     return ca.Function("g_vertical", [theta, p], [out_g], ["theta", "p"], ["g"])
 
 
@@ -1476,8 +1476,8 @@ def e0_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
-    out_C = _elastic_force_full_C(theta, p)[[0, 2, 4], [0, 2, 4]]
-    out_g = _g_horizontal_g(theta, p)[[1, 2, 3, 4, 6, 8], [0]]
+    out_C = _compliance(theta, p)[[0, 2, 4], [0, 2, 4]]
+    out_g = _g_lin(theta, p)[[1, 2, 3, 4, 6, 8], [0]]
     out_e0 = -ca.mtimes(out_C, out_g[3:, :])
     return ca.Function("e0_vertical", [theta, p], [out_e0], ["theta", "p"], ["e0"])
 
@@ -1494,7 +1494,7 @@ def Y_vertical() -> ca.Function:
     theta = ca.SX.sym("theta", 4)
     p = ca.SX.sym("p", 24)
     out_W = _Y_vertical_W(p)
-    out_C = _elastic_force_full_C(theta, p)[[0, 2, 4], [0, 2, 4]]
+    out_C = _compliance(theta, p)[[0, 2, 4], [0, 2, 4]]
     K22 = ca.SX(3, 3)
     K22[[0, 1, 2], [0, 1, 2]] = spd_inverse(out_C[[0, 1, 2], [0, 1, 2]])
     out_Y = ca.mtimes(out_W, K22)

@@ -192,8 +192,8 @@ def L_vertical() -> ca.DM:
     return ca.DM([[1, 0], [0, 1], [0, 0], [0, 0]])
 
 
-def _M_full_M(q: ca.SX, p: ca.SX) -> ca.SX:
-    """The 7x7 matrix of M_full_M (its common subexpressions x0, ...)."""
+def _M_full(q: ca.SX, p: ca.SX) -> ca.SX:
+    """The 7x7 matrix of M_full (its common subexpressions x0, ...)."""
     theta2 = q[1]
     theta3 = q[2]
     v2 = q[3]
@@ -298,8 +298,8 @@ def _M_full_M(q: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _g_full_g(q: ca.SX, p: ca.SX) -> ca.SX:
-    """The 7x1 matrix of g_full_g (its common subexpressions x0, ...)."""
+def _g_full(q: ca.SX, p: ca.SX) -> ca.SX:
+    """The 7x1 matrix of g_full (its common subexpressions x0, ...)."""
     theta2 = q[1]
     theta3 = q[2]
     v2 = q[3]
@@ -330,38 +330,8 @@ def _g_full_g(q: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _elastic_force_full_C(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 4x4 matrix of elastic_force_full_C (its common subexpressions x0, ...)."""
-    theta3 = theta[2]
-    c_theta3 = ca.cos(theta3)
-    l2 = p[0]
-    l3 = p[1]
-    EI2 = p[2]
-    EI3 = p[3]
-    GJ2 = p[4]
-    x0 = 1/EI2
-    x1 = l2**3*x0/3
-    x2 = l2**2*l3*x0
-    x3 = x2/2
-    x4 = l3**3/(3*EI3)
-    x5 = l2*l3**2
-    x6 = x0*x5
-    x7 = x5/GJ2
-    x8 = c_theta3**2
-    out = ca.SX(4, 4)
-    out[0, 0] = x1
-    out[0, 2] = x3
-    out[2, 0] = out[0, 2]
-    out[1, 1] = x1
-    out[1, 3] = c_theta3*x3 + x1
-    out[3, 1] = out[1, 3]
-    out[2, 2] = x4 + x6
-    out[3, 3] = c_theta3*x2 + x1 + x4 + x6*x8 - x7*x8 + x7
-    return out
-
-
-def _M_lin_full_M(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 7x7 matrix of M_lin_full_M (its common subexpressions x0, ...)."""
+def _M_lin_full(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 7x7 matrix of M_lin_full (its common subexpressions x0, ...)."""
     theta2 = theta[1]
     theta3 = theta[2]
     c_theta2 = ca.cos(theta2)
@@ -420,31 +390,38 @@ def _M_lin_full_M(theta: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _energy_V(q: ca.SX, p: ca.SX) -> ca.SX:
-    """The 1x1 matrix of energy_V (its common subexpressions x0, ...)."""
-    theta2 = q[1]
-    theta3 = q[2]
-    v2 = q[3]
-    v3 = q[5]
-    c_theta2 = ca.cos(theta2)
-    s_theta2 = ca.sin(theta2)
+def _compliance(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 4x4 matrix of compliance (its common subexpressions x0, ...)."""
+    theta3 = theta[2]
     c_theta3 = ca.cos(theta3)
-    s_theta3 = ca.sin(theta3)
     l2 = p[0]
     l3 = p[1]
-    m2 = p[6]
-    m3 = p[7]
-    g = p[17]
-    x0 = s_theta2*v2
-    x1 = g*m3
-    x2 = s_theta2*x1
-    out = ca.SX(1, 1)
-    out[0, 0] = c_theta2*c_theta3*g*l3*m3 + c_theta2*g*l2*m2 + c_theta2*g*l2*m3 - c_theta2*s_theta3*v3*x1 - c_theta3*v3*x2 - g*m2*x0 - l3*s_theta3*x2 - x0*x1
+    EI2 = p[2]
+    EI3 = p[3]
+    GJ2 = p[4]
+    x0 = 1/EI2
+    x1 = l2**3*x0/3
+    x2 = l2**2*l3*x0
+    x3 = x2/2
+    x4 = l3**3/(3*EI3)
+    x5 = l2*l3**2
+    x6 = x0*x5
+    x7 = x5/GJ2
+    x8 = c_theta3**2
+    out = ca.SX(4, 4)
+    out[0, 0] = x1
+    out[0, 2] = x3
+    out[2, 0] = out[0, 2]
+    out[1, 1] = x1
+    out[1, 3] = c_theta3*x3 + x1
+    out[3, 1] = out[1, 3]
+    out[2, 2] = x4 + x6
+    out[3, 3] = c_theta3*x2 + x1 + x4 + x6*x8 - x7*x8 + x7
     return out
 
 
-def _points_r(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 3x3 matrix of points_r (its common subexpressions x0, ...)."""
+def _points(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 3x3 matrix of points (its common subexpressions x0, ...)."""
     theta1 = theta[0]
     theta2 = theta[1]
     theta3 = theta[2]
@@ -480,8 +457,8 @@ def _points_r(theta: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _node_positions_r(q: ca.SX, p: ca.SX) -> ca.SX:
-    """The 3x2 matrix of node_positions_r (its common subexpressions x0, ...)."""
+def _node_positions(q: ca.SX, p: ca.SX) -> ca.SX:
+    """The 3x2 matrix of node_positions (its common subexpressions x0, ...)."""
     theta1 = q[0]
     theta2 = q[1]
     theta3 = q[2]
@@ -520,8 +497,8 @@ def _node_positions_r(q: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _root_moments_W(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 6x4 matrix of root_moments_W (its common subexpressions x0, ...)."""
+def _root_moments(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 6x4 matrix of root_moments (its common subexpressions x0, ...)."""
     theta3 = theta[2]
     c_theta3 = ca.cos(theta3)
     s_theta3 = ca.sin(theta3)
@@ -538,8 +515,31 @@ def _root_moments_W(theta: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _g_horizontal_g(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 7x1 matrix of g_horizontal_g (its common subexpressions x0, ...)."""
+def _energy_V(q: ca.SX, p: ca.SX) -> ca.SX:
+    """The 1x1 matrix of energy_V (its common subexpressions x0, ...)."""
+    theta2 = q[1]
+    theta3 = q[2]
+    v2 = q[3]
+    v3 = q[5]
+    c_theta2 = ca.cos(theta2)
+    s_theta2 = ca.sin(theta2)
+    c_theta3 = ca.cos(theta3)
+    s_theta3 = ca.sin(theta3)
+    l2 = p[0]
+    l3 = p[1]
+    m2 = p[6]
+    m3 = p[7]
+    g = p[17]
+    x0 = s_theta2*v2
+    x1 = g*m3
+    x2 = s_theta2*x1
+    out = ca.SX(1, 1)
+    out[0, 0] = c_theta2*c_theta3*g*l3*m3 + c_theta2*g*l2*m2 + c_theta2*g*l2*m3 - c_theta2*s_theta3*v3*x1 - c_theta3*v3*x2 - g*m2*x0 - l3*s_theta3*x2 - x0*x1
+    return out
+
+
+def _g_lin(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 7x1 matrix of g_lin (its common subexpressions x0, ...)."""
     theta2 = theta[1]
     theta3 = theta[2]
     c_theta2 = ca.cos(theta2)
@@ -600,7 +600,7 @@ def M_full() -> ca.Function:
     """
     q = ca.SX.sym("q", 7)
     p = ca.SX.sym("p", 18)
-    out_M = _M_full_M(q, p)
+    out_M = _M_full(q, p)
     return ca.Function("M_full", [q, p], [out_M], ["q", "p"], ["M"])
 
 
@@ -617,7 +617,7 @@ def h_full() -> ca.Function:
     q = ca.SX.sym("q", 7)
     qd = ca.SX.sym("qd", 7)
     p = ca.SX.sym("p", 18)
-    out_M = _M_full_M(q, p)
+    out_M = _M_full(q, p)
     Mqd = ca.mtimes(out_M, qd)
     out_h = ca.jtimes(Mqd, q, qd) - 0.5 * ca.gradient(ca.dot(qd, Mqd), q)
     return ca.Function("h_full", [q, qd, p], [out_h], ["q", "qd", "p"], ["h"])
@@ -634,7 +634,7 @@ def g_full() -> ca.Function:
     """
     q = ca.SX.sym("q", 7)
     p = ca.SX.sym("p", 18)
-    out_g = _g_full_g(q, p)
+    out_g = _g_full(q, p)
     return ca.Function("g_full", [q, p], [out_g], ["q", "p"], ["g"])
 
 
@@ -649,7 +649,7 @@ def elastic_force_full() -> ca.Function:
     """
     q = ca.SX.sym("q", 7)
     p = ca.SX.sym("p", 18)
-    out_C = _elastic_force_full_C(q[:3], p)
+    out_C = _compliance(q[:3], p)
     K_e = ca.SX(4, 4)
     K_e[[1, 3], [1, 3]] = spd_inverse(out_C[[1, 3], [1, 3]])
     K_e[[0, 2], [0, 2]] = spd_inverse(out_C[[0, 2], [0, 2]])
@@ -669,7 +669,7 @@ def K_full() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_C = _elastic_force_full_C(theta, p)
+    out_C = _compliance(theta, p)
     out_K = ca.SX(7, 7)
     out_K[[4, 6], [4, 6]] = spd_inverse(out_C[[1, 3], [1, 3]])
     out_K[[3, 5], [3, 5]] = spd_inverse(out_C[[0, 2], [0, 2]])
@@ -687,7 +687,7 @@ def M_lin_full() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_M = _M_lin_full_M(theta, p)
+    out_M = _M_lin_full(theta, p)
     return ca.Function("M_lin_full", [theta, p], [out_M], ["theta", "p"], ["M"])
 
 
@@ -702,7 +702,7 @@ def compliance() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_C = _elastic_force_full_C(theta, p)
+    out_C = _compliance(theta, p)
     return ca.Function("compliance", [theta, p], [out_C], ["theta", "p"], ["C"])
 
 
@@ -721,9 +721,9 @@ def forward_dynamics() -> ca.Function:
     qd = ca.SX.sym("qd", 7)
     tau = ca.SX.sym("tau", 3)
     p = ca.SX.sym("p", 18)
-    out_M = _M_full_M(q, p)
-    out_g = _g_full_g(q, p)
-    out_C = _elastic_force_full_C(q[:3], p)
+    out_M = _M_full(q, p)
+    out_g = _g_full(q, p)
+    out_C = _compliance(q[:3], p)
     K_e = ca.SX(4, 4)
     K_e[[1, 3], [1, 3]] = spd_inverse(out_C[[1, 3], [1, 3]])
     K_e[[0, 2], [0, 2]] = spd_inverse(out_C[[0, 2], [0, 2]])
@@ -751,9 +751,9 @@ def energy() -> ca.Function:
     q = ca.SX.sym("q", 7)
     qd = ca.SX.sym("qd", 7)
     p = ca.SX.sym("p", 18)
-    out_M = _M_full_M(q, p)
+    out_M = _M_full(q, p)
     out_V = _energy_V(q, p)
-    out_C = _elastic_force_full_C(q[:3], p)
+    out_C = _compliance(q[:3], p)
     K_e = ca.SX(4, 4)
     K_e[[1, 3], [1, 3]] = spd_inverse(out_C[[1, 3], [1, 3]])
     K_e[[0, 2], [0, 2]] = spd_inverse(out_C[[0, 2], [0, 2]])
@@ -774,7 +774,7 @@ def points() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_r = _points_r(theta, p)
+    out_r = _points(theta, p)
     return ca.Function("points", [theta, p], [out_r], ["theta", "p"], ["r"])
 
 
@@ -789,7 +789,7 @@ def node_positions() -> ca.Function:
     """
     q = ca.SX.sym("q", 7)
     p = ca.SX.sym("p", 18)
-    out_r = _node_positions_r(q, p)
+    out_r = _node_positions(q, p)
     return ca.Function("node_positions", [q, p], [out_r], ["q", "p"], ["r"])
 
 
@@ -804,7 +804,7 @@ def root_moments() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_W = _root_moments_W(theta, p)
+    out_W = _root_moments(theta, p)
     return ca.Function("root_moments", [theta, p], [out_W], ["theta", "p"], ["W"])
 
 
@@ -819,7 +819,7 @@ def M_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_M = _M_lin_full_M(theta, p)[[0, 4, 6], [0, 4, 6]]
+    out_M = _M_lin_full(theta, p)[[0, 4, 6], [0, 4, 6]]
     return ca.Function("M_horizontal", [theta, p], [out_M], ["theta", "p"], ["M"])
 
 
@@ -834,7 +834,7 @@ def K_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_C = _elastic_force_full_C(theta, p)[[1, 3], [1, 3]]
+    out_C = _compliance(theta, p)[[1, 3], [1, 3]]
     out_K = ca.SX(3, 3)
     out_K[[1, 2], [1, 2]] = spd_inverse(out_C[[0, 1], [0, 1]])
     return ca.Function("K_horizontal", [theta, p], [out_K], ["theta", "p"], ["K"])
@@ -851,7 +851,7 @@ def compliance_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_C = _elastic_force_full_C(theta, p)[[1, 3], [1, 3]]
+    out_C = _compliance(theta, p)[[1, 3], [1, 3]]
     return ca.Function("compliance_horizontal", [theta, p], [out_C], ["theta", "p"], ["C"])
 
 
@@ -866,7 +866,7 @@ def g_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_g = _g_horizontal_g(theta, p)[[0, 4, 6], [0]]
+    out_g = _g_lin(theta, p)[[0, 4, 6], [0]]
     return ca.Function("g_horizontal", [theta, p], [out_g], ["theta", "p"], ["g"])
 
 
@@ -881,8 +881,8 @@ def e0_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_C = _elastic_force_full_C(theta, p)[[1, 3], [1, 3]]
-    out_g = _g_horizontal_g(theta, p)[[0, 4, 6], [0]]
+    out_C = _compliance(theta, p)[[1, 3], [1, 3]]
+    out_g = _g_lin(theta, p)[[0, 4, 6], [0]]
     out_e0 = -ca.mtimes(out_C, out_g[1:, :])
     return ca.Function("e0_horizontal", [theta, p], [out_e0], ["theta", "p"], ["e0"])
 
@@ -899,7 +899,7 @@ def Y_horizontal() -> ca.Function:
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
     out_W = _Y_horizontal_W(theta, p)
-    out_C = _elastic_force_full_C(theta, p)[[1, 3], [1, 3]]
+    out_C = _compliance(theta, p)[[1, 3], [1, 3]]
     K22 = ca.SX(2, 2)
     K22[[0, 1], [0, 1]] = spd_inverse(out_C[[0, 1], [0, 1]])
     out_Y = ca.mtimes(out_W, K22)
@@ -917,7 +917,7 @@ def M_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_M = _M_lin_full_M(theta, p)[[1, 2, 3, 5], [1, 2, 3, 5]]
+    out_M = _M_lin_full(theta, p)[[1, 2, 3, 5], [1, 2, 3, 5]]
     return ca.Function("M_vertical", [theta, p], [out_M], ["theta", "p"], ["M"])
 
 
@@ -932,7 +932,7 @@ def K_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_C = _elastic_force_full_C(theta, p)[[0, 2], [0, 2]]
+    out_C = _compliance(theta, p)[[0, 2], [0, 2]]
     out_K = ca.SX(4, 4)
     out_K[[2, 3], [2, 3]] = spd_inverse(out_C[[0, 1], [0, 1]])
     return ca.Function("K_vertical", [theta, p], [out_K], ["theta", "p"], ["K"])
@@ -949,7 +949,7 @@ def compliance_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_C = _elastic_force_full_C(theta, p)[[0, 2], [0, 2]]
+    out_C = _compliance(theta, p)[[0, 2], [0, 2]]
     return ca.Function("compliance_vertical", [theta, p], [out_C], ["theta", "p"], ["C"])
 
 
@@ -964,7 +964,7 @@ def g_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_g = _g_horizontal_g(theta, p)[[1, 2, 3, 5], [0]]
+    out_g = _g_lin(theta, p)[[1, 2, 3, 5], [0]]
     return ca.Function("g_vertical", [theta, p], [out_g], ["theta", "p"], ["g"])
 
 
@@ -979,8 +979,8 @@ def e0_vertical() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
-    out_C = _elastic_force_full_C(theta, p)[[0, 2], [0, 2]]
-    out_g = _g_horizontal_g(theta, p)[[1, 2, 3, 5], [0]]
+    out_C = _compliance(theta, p)[[0, 2], [0, 2]]
+    out_g = _g_lin(theta, p)[[1, 2, 3, 5], [0]]
     out_e0 = -ca.mtimes(out_C, out_g[2:, :])
     return ca.Function("e0_vertical", [theta, p], [out_e0], ["theta", "p"], ["e0"])
 
@@ -997,7 +997,7 @@ def Y_vertical() -> ca.Function:
     theta = ca.SX.sym("theta", 3)
     p = ca.SX.sym("p", 18)
     out_W = _Y_vertical_W(p)
-    out_C = _elastic_force_full_C(theta, p)[[0, 2], [0, 2]]
+    out_C = _compliance(theta, p)[[0, 2], [0, 2]]
     K22 = ca.SX(2, 2)
     K22[[0, 1], [0, 1]] = spd_inverse(out_C[[0, 1], [0, 1]])
     out_Y = ca.mtimes(out_W, K22)

@@ -276,8 +276,8 @@ def L_horizontal() -> ca.DM:
     return ca.DM([[1], [0], [0], [0], [0], [0], [0], [0], [0], [0], [0], [0], [0]])
 
 
-def _M_full_M(q: ca.SX, p: ca.SX) -> ca.SX:
-    """The 25x25 matrix of M_full_M (its common subexpressions x0, ...)."""
+def _M_full(q: ca.SX, p: ca.SX) -> ca.SX:
+    """The 25x25 matrix of M_full (its common subexpressions x0, ...)."""
     beam_y1 = q[2]
     beam_y2 = q[4]
     beam_y3 = q[6]
@@ -355,8 +355,8 @@ def _M_full_M(q: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _g_full_g(p: ca.SX) -> ca.SX:
-    """The 25x1 matrix of g_full_g (its common subexpressions x0, ...)."""
+def _g_full(p: ca.SX) -> ca.SX:
+    """The 25x1 matrix of g_full (its common subexpressions x0, ...)."""
     L = p[0]
     rho = p[2]
     m_tip = p[3]
@@ -378,8 +378,73 @@ def _g_full_g(p: ca.SX) -> ca.SX:
     return out
 
 
-def _elastic_force_full_C(p: ca.SX) -> ca.SX:
-    """The 24x24 matrix of elastic_force_full_C (its common subexpressions x0, ...)."""
+def _M_lin_full(p: ca.SX) -> ca.SX:
+    """The 25x25 matrix of M_lin_full (its common subexpressions x0, ...)."""
+    L = p[0]
+    rho = p[2]
+    m_tip = p[3]
+    Ih = p[4]
+    x0 = L**2
+    x1 = rho*x0
+    x2 = x1/24
+    x3 = L*rho
+    x4 = x3/12
+    x5 = m_tip + x3/24
+    out = ca.SX(25, 25)
+    out[0, 0] = Ih + 289*L**3*rho/864 + m_tip*x0
+    out[0, 2] = x1/144
+    out[2, 0] = out[0, 2]
+    out[0, 4] = x1/72
+    out[4, 0] = out[0, 4]
+    out[0, 6] = x1/48
+    out[6, 0] = out[0, 6]
+    out[0, 8] = x1/36
+    out[8, 0] = out[0, 8]
+    out[0, 10] = 5*x1/144
+    out[10, 0] = out[0, 10]
+    out[0, 12] = x2
+    out[12, 0] = out[0, 12]
+    out[0, 14] = 7*x1/144
+    out[14, 0] = out[0, 14]
+    out[0, 16] = x1/18
+    out[16, 0] = out[0, 16]
+    out[0, 18] = x1/16
+    out[18, 0] = out[0, 18]
+    out[0, 20] = 5*x1/72
+    out[20, 0] = out[0, 20]
+    out[0, 22] = 11*x1/144
+    out[22, 0] = out[0, 22]
+    out[0, 24] = L*m_tip + x2
+    out[24, 0] = out[0, 24]
+    out[1, 1] = x4
+    out[2, 2] = x4
+    out[3, 3] = x4
+    out[4, 4] = x4
+    out[5, 5] = x4
+    out[6, 6] = x4
+    out[7, 7] = x4
+    out[8, 8] = x4
+    out[9, 9] = x4
+    out[10, 10] = x4
+    out[11, 11] = x4
+    out[12, 12] = x4
+    out[13, 13] = x4
+    out[14, 14] = x4
+    out[15, 15] = x4
+    out[16, 16] = x4
+    out[17, 17] = x4
+    out[18, 18] = x4
+    out[19, 19] = x4
+    out[20, 20] = x4
+    out[21, 21] = x4
+    out[22, 22] = x4
+    out[23, 23] = x5
+    out[24, 24] = x5
+    return out
+
+
+def _compliance(p: ca.SX) -> ca.SX:
+    """The 24x24 matrix of compliance (its common subexpressions x0, ...)."""
     L = p[0]
     EI = p[1]
     x0 = L**3/EI
@@ -753,97 +818,8 @@ def _elastic_force_full_C(p: ca.SX) -> ca.SX:
     return out
 
 
-def _M_lin_full_M(p: ca.SX) -> ca.SX:
-    """The 25x25 matrix of M_lin_full_M (its common subexpressions x0, ...)."""
-    L = p[0]
-    rho = p[2]
-    m_tip = p[3]
-    Ih = p[4]
-    x0 = L**2
-    x1 = rho*x0
-    x2 = x1/24
-    x3 = L*rho
-    x4 = x3/12
-    x5 = m_tip + x3/24
-    out = ca.SX(25, 25)
-    out[0, 0] = Ih + 289*L**3*rho/864 + m_tip*x0
-    out[0, 2] = x1/144
-    out[2, 0] = out[0, 2]
-    out[0, 4] = x1/72
-    out[4, 0] = out[0, 4]
-    out[0, 6] = x1/48
-    out[6, 0] = out[0, 6]
-    out[0, 8] = x1/36
-    out[8, 0] = out[0, 8]
-    out[0, 10] = 5*x1/144
-    out[10, 0] = out[0, 10]
-    out[0, 12] = x2
-    out[12, 0] = out[0, 12]
-    out[0, 14] = 7*x1/144
-    out[14, 0] = out[0, 14]
-    out[0, 16] = x1/18
-    out[16, 0] = out[0, 16]
-    out[0, 18] = x1/16
-    out[18, 0] = out[0, 18]
-    out[0, 20] = 5*x1/72
-    out[20, 0] = out[0, 20]
-    out[0, 22] = 11*x1/144
-    out[22, 0] = out[0, 22]
-    out[0, 24] = L*m_tip + x2
-    out[24, 0] = out[0, 24]
-    out[1, 1] = x4
-    out[2, 2] = x4
-    out[3, 3] = x4
-    out[4, 4] = x4
-    out[5, 5] = x4
-    out[6, 6] = x4
-    out[7, 7] = x4
-    out[8, 8] = x4
-    out[9, 9] = x4
-    out[10, 10] = x4
-    out[11, 11] = x4
-    out[12, 12] = x4
-    out[13, 13] = x4
-    out[14, 14] = x4
-    out[15, 15] = x4
-    out[16, 16] = x4
-    out[17, 17] = x4
-    out[18, 18] = x4
-    out[19, 19] = x4
-    out[20, 20] = x4
-    out[21, 21] = x4
-    out[22, 22] = x4
-    out[23, 23] = x5
-    out[24, 24] = x5
-    return out
-
-
-def _energy_V(q: ca.SX, p: ca.SX) -> ca.SX:
-    """The 1x1 matrix of energy_V (its common subexpressions x0, ...)."""
-    beam_x1 = q[1]
-    beam_x2 = q[3]
-    beam_x3 = q[5]
-    beam_x4 = q[7]
-    beam_x5 = q[9]
-    beam_x6 = q[11]
-    beam_x7 = q[13]
-    beam_x8 = q[15]
-    beam_x9 = q[17]
-    beam_x10 = q[19]
-    beam_x11 = q[21]
-    beam_x12 = q[23]
-    L = p[0]
-    rho = p[2]
-    m_tip = p[3]
-    x0 = L*rho
-    x1 = 196133*x0/240000
-    out = ca.SX(1, 1)
-    out[0, 0] = -beam_x1*x1 - beam_x10*x1 - beam_x11*x1 - 196133*beam_x12*m_tip/20000 - 196133*beam_x12*x0/480000 - beam_x2*x1 - beam_x3*x1 - beam_x4*x1 - beam_x5*x1 - beam_x6*x1 - beam_x7*x1 - beam_x8*x1 - beam_x9*x1
-    return out
-
-
-def _points_r(theta: ca.SX, p: ca.SX) -> ca.SX:
-    """The 3x13 matrix of points_r (its common subexpressions x0, ...)."""
+def _points(theta: ca.SX, p: ca.SX) -> ca.SX:
+    """The 3x13 matrix of points (its common subexpressions x0, ...)."""
     theta1 = theta[0]
     c_theta1 = ca.cos(theta1)
     s_theta1 = ca.sin(theta1)
@@ -880,8 +856,8 @@ def _points_r(theta: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _node_positions_r(q: ca.SX, p: ca.SX) -> ca.SX:
-    """The 3x12 matrix of node_positions_r (its common subexpressions x0, ...)."""
+def _node_positions(q: ca.SX, p: ca.SX) -> ca.SX:
+    """The 3x12 matrix of node_positions (its common subexpressions x0, ...)."""
     theta1 = q[0]
     beam_x1 = q[1]
     beam_y1 = q[2]
@@ -952,8 +928,8 @@ def _node_positions_r(q: ca.SX, p: ca.SX) -> ca.SX:
     return out
 
 
-def _root_moments_W(p: ca.SX) -> ca.SX:
-    """The 3x24 matrix of root_moments_W (its common subexpressions x0, ...)."""
+def _root_moments(p: ca.SX) -> ca.SX:
+    """The 3x24 matrix of root_moments (its common subexpressions x0, ...)."""
     L = p[0]
     x0 = L/12
     x1 = L/6
@@ -994,6 +970,30 @@ def _root_moments_W(p: ca.SX) -> ca.SX:
     return out
 
 
+def _energy_V(q: ca.SX, p: ca.SX) -> ca.SX:
+    """The 1x1 matrix of energy_V (its common subexpressions x0, ...)."""
+    beam_x1 = q[1]
+    beam_x2 = q[3]
+    beam_x3 = q[5]
+    beam_x4 = q[7]
+    beam_x5 = q[9]
+    beam_x6 = q[11]
+    beam_x7 = q[13]
+    beam_x8 = q[15]
+    beam_x9 = q[17]
+    beam_x10 = q[19]
+    beam_x11 = q[21]
+    beam_x12 = q[23]
+    L = p[0]
+    rho = p[2]
+    m_tip = p[3]
+    x0 = L*rho
+    x1 = 196133*x0/240000
+    out = ca.SX(1, 1)
+    out[0, 0] = -beam_x1*x1 - beam_x10*x1 - beam_x11*x1 - 196133*beam_x12*m_tip/20000 - 196133*beam_x12*x0/480000 - beam_x2*x1 - beam_x3*x1 - beam_x4*x1 - beam_x5*x1 - beam_x6*x1 - beam_x7*x1 - beam_x8*x1 - beam_x9*x1
+    return out
+
+
 def _Y_horizontal_W(p: ca.SX) -> ca.SX:
     """The 1x12 matrix of Y_horizontal_W (its common subexpressions x0, ...)."""
     L = p[0]
@@ -1024,7 +1024,7 @@ def M_full() -> ca.Function:
     """
     q = ca.SX.sym("q", 25)
     p = ca.SX.sym("p", 6)
-    out_M = _M_full_M(q, p)
+    out_M = _M_full(q, p)
     return ca.Function("M_full", [q, p], [out_M], ["q", "p"], ["M"])
 
 
@@ -1041,7 +1041,7 @@ def h_full() -> ca.Function:
     q = ca.SX.sym("q", 25)
     qd = ca.SX.sym("qd", 25)
     p = ca.SX.sym("p", 6)
-    out_M = _M_full_M(q, p)
+    out_M = _M_full(q, p)
     Mqd = ca.mtimes(out_M, qd)
     out_h = ca.jtimes(Mqd, q, qd) - 0.5 * ca.gradient(ca.dot(qd, Mqd), q)
     return ca.Function("h_full", [q, qd, p], [out_h], ["q", "qd", "p"], ["h"])
@@ -1058,7 +1058,7 @@ def g_full() -> ca.Function:
     """
     q = ca.SX.sym("q", 25)
     p = ca.SX.sym("p", 6)
-    out_g = _g_full_g(p)
+    out_g = _g_full(p)
     return ca.Function("g_full", [q, p], [out_g], ["q", "p"], ["g"])
 
 
@@ -1073,7 +1073,7 @@ def elastic_force_full() -> ca.Function:
     """
     q = ca.SX.sym("q", 25)
     p = ca.SX.sym("p", 6)
-    out_C = _elastic_force_full_C(p)
+    out_C = _compliance(p)
     K_e = ca.SX(24, 24)
     K_e[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]] = spd_inverse(out_C[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]])
     K_e[[0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22], [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22]] = spd_inverse(out_C[[0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22], [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22]])
@@ -1093,7 +1093,7 @@ def K_full() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 1)
     p = ca.SX.sym("p", 6)
-    out_C = _elastic_force_full_C(p)
+    out_C = _compliance(p)
     out_K = ca.SX(25, 25)
     out_K[[2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24], [2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24]] = spd_inverse(out_C[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]])
     out_K[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]] = spd_inverse(out_C[[0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22], [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22]])
@@ -1111,7 +1111,7 @@ def M_lin_full() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 1)
     p = ca.SX.sym("p", 6)
-    out_M = _M_lin_full_M(p)
+    out_M = _M_lin_full(p)
     return ca.Function("M_lin_full", [theta, p], [out_M], ["theta", "p"], ["M"])
 
 
@@ -1126,7 +1126,7 @@ def compliance() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 1)
     p = ca.SX.sym("p", 6)
-    out_C = _elastic_force_full_C(p)
+    out_C = _compliance(p)
     return ca.Function("compliance", [theta, p], [out_C], ["theta", "p"], ["C"])
 
 
@@ -1145,9 +1145,9 @@ def forward_dynamics() -> ca.Function:
     qd = ca.SX.sym("qd", 25)
     tau = ca.SX.sym("tau", 1)
     p = ca.SX.sym("p", 6)
-    out_M = _M_full_M(q, p)
-    out_g = _g_full_g(p)
-    out_C = _elastic_force_full_C(p)
+    out_M = _M_full(q, p)
+    out_g = _g_full(p)
+    out_C = _compliance(p)
     K_e = ca.SX(24, 24)
     K_e[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]] = spd_inverse(out_C[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]])
     K_e[[0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22], [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22]] = spd_inverse(out_C[[0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22], [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22]])
@@ -1175,9 +1175,9 @@ def energy() -> ca.Function:
     q = ca.SX.sym("q", 25)
     qd = ca.SX.sym("qd", 25)
     p = ca.SX.sym("p", 6)
-    out_M = _M_full_M(q, p)
+    out_M = _M_full(q, p)
     out_V = _energy_V(q, p)
-    out_C = _elastic_force_full_C(p)
+    out_C = _compliance(p)
     K_e = ca.SX(24, 24)
     K_e[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]] = spd_inverse(out_C[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]])
     K_e[[0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22], [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22]] = spd_inverse(out_C[[0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22], [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22]])
@@ -1198,7 +1198,7 @@ def points() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 1)
     p = ca.SX.sym("p", 6)
-    out_r = _points_r(theta, p)
+    out_r = _points(theta, p)
     return ca.Function("points", [theta, p], [out_r], ["theta", "p"], ["r"])
 
 
@@ -1213,7 +1213,7 @@ def node_positions() -> ca.Function:
     """
     q = ca.SX.sym("q", 25)
     p = ca.SX.sym("p", 6)
-    out_r = _node_positions_r(q, p)
+    out_r = _node_positions(q, p)
     return ca.Function("node_positions", [q, p], [out_r], ["q", "p"], ["r"])
 
 
@@ -1228,7 +1228,7 @@ def root_moments() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 1)
     p = ca.SX.sym("p", 6)
-    out_W = _root_moments_W(p)
+    out_W = _root_moments(p)
     return ca.Function("root_moments", [theta, p], [out_W], ["theta", "p"], ["W"])
 
 
@@ -1243,7 +1243,7 @@ def M_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 1)
     p = ca.SX.sym("p", 6)
-    out_M = _M_lin_full_M(p)[[0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24], [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24]]
+    out_M = _M_lin_full(p)[[0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24], [0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24]]
     return ca.Function("M_horizontal", [theta, p], [out_M], ["theta", "p"], ["M"])
 
 
@@ -1258,7 +1258,7 @@ def K_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 1)
     p = ca.SX.sym("p", 6)
-    out_C = _elastic_force_full_C(p)[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]]
+    out_C = _compliance(p)[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]]
     out_K = ca.SX(13, 13)
     out_K[[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12], [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12]] = spd_inverse(out_C[[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11], [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]])
     return ca.Function("K_horizontal", [theta, p], [out_K], ["theta", "p"], ["K"])
@@ -1275,7 +1275,7 @@ def compliance_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 1)
     p = ca.SX.sym("p", 6)
-    out_C = _elastic_force_full_C(p)[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]]
+    out_C = _compliance(p)[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]]
     return ca.Function("compliance_horizontal", [theta, p], [out_C], ["theta", "p"], ["C"])
 
 
@@ -1290,7 +1290,7 @@ def g_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 1)
     p = ca.SX.sym("p", 6)
-    out_g = _g_full_g(p)[[0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24], [0]]
+    out_g = _g_full(p)[[0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24], [0]]
     return ca.Function("g_horizontal", [theta, p], [out_g], ["theta", "p"], ["g"])
 
 
@@ -1305,8 +1305,8 @@ def e0_horizontal() -> ca.Function:
     """
     theta = ca.SX.sym("theta", 1)
     p = ca.SX.sym("p", 6)
-    out_C = _elastic_force_full_C(p)[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]]
-    out_g = _g_full_g(p)[[0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24], [0]]
+    out_C = _compliance(p)[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]]
+    out_g = _g_full(p)[[0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24], [0]]
     out_e0 = -ca.mtimes(out_C, out_g[1:, :])
     return ca.Function("e0_horizontal", [theta, p], [out_e0], ["theta", "p"], ["e0"])
 
@@ -1323,7 +1323,7 @@ def Y_horizontal() -> ca.Function:
     theta = ca.SX.sym("theta", 1)
     p = ca.SX.sym("p", 6)
     out_W = _Y_horizontal_W(p)
-    out_C = _elastic_force_full_C(p)[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]]
+    out_C = _compliance(p)[[1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23], [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23]]
     K22 = ca.SX(12, 12)
     K22[[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11], [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]] = spd_inverse(out_C[[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11], [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]])
     out_Y = ca.mtimes(out_W, K22)
