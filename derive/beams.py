@@ -41,8 +41,6 @@ __all__ = ["relative_compliance", "root_moment_rows", "root_moment_table"]
 
 Simplify = Callable[[sp.Expr], sp.Expr]
 
-_UNIT = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1)}
-
 
 def _flexibility(seg: Segment) -> sp.Matrix:
     F = sp.zeros(3, 3)
@@ -130,7 +128,7 @@ def _link_compliance(
     # of such constants have no unique normal form, and would only grow)
     axes = first.ex, first.ey, first.t
     if has_fixed_trig(*axes):
-        basis: tuple[sp.Matrix, ...] = tuple(sp.Matrix(_UNIT[a]) for a in "xyz")
+        basis: tuple[sp.Matrix, ...] = tuple(sp.eye(3)[:, i] for i in range(3))
         Fm = F
     else:
         basis = axes

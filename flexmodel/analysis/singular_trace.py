@@ -166,7 +166,7 @@ def _singular_lines(
         names = (plane.vary[0], plane.vary[1])
         traced: dict[int, list[tuple[np.ndarray, bool, str | None]]] = {}
         if workers > 1 and len(modes) > 1:
-            ref = sub.model.origin.replace("shipped:", "")
+            ref = sub.model.reference
             ctx = multiprocessing.get_context("spawn")  # no fork of CasADi's or OpenMP's threads
             with ProcessPoolExecutor(min(workers, len(modes)), mp_context=ctx) as pool:
                 jobs = {

@@ -62,6 +62,9 @@ class Model:
         self.name: str = self.metadata.name
         self.title: str = self.metadata.title
         self.origin = origin
+        #: What :func:`~flexmodel.core.loading.load_model` takes to load this model again (in
+        #: another process): the shipped name, or the path it came from.
+        self.reference: str = origin.removeprefix("shipped:")
         self.Params: type[Parameters] = parameters_class(self.name, self.metadata.parameters)
         self.joints: tuple[str, ...] = tuple(j.name for j in self.metadata.joints)
         self.coordinates: tuple[str, ...] = tuple(c.name for c in self.metadata.coordinates)

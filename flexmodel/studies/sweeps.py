@@ -511,7 +511,7 @@ def sweep(
     sets = [(flat[t], {nm: float(axes[k][t[k]]) for k, nm in enumerate(names)}) for t in order]
     size = chunk_size_for(len(sets)) if chunk_size is None else chunk_size
     chunks = [sets[k : k + size] for k in range(0, len(sets), size)]
-    model_ref = model.origin.replace("shipped:", "")
+    model_ref = model.reference
     res = SweepResult(names, units={n: model.Params.UNITS[n] for n in names})
     res.manifest = {
         "model": model.name, "origin": model.origin, "subsystem": sub_name,
