@@ -250,19 +250,21 @@ def test_sigma_function_is_kept_on_disk(tmp_path, monkeypatch):
 
 
 def test_relative_sv_and_numeric_jacobi_agree_on_a_graded_krylov_matrix(rng):
-    """Two relative-accuracy SVDs (LAPACK dgejsv, the numpy Jacobi) on C2 of a 12-mode chain.
+    """Two SVDs (LAPACK dgejsv, the numpy Jacobi) on C2 of a 12-mode chain, within the bound.
 
-    Its singular values span 30 decades, far beyond LAPACK's gesdd (which is
-    accurate only to eps * sigma_max): both keep every value to 1e-13 relative.
+    Its singular values span 78 decades, far beyond LAPACK's gesdd (which is
+    accurate only to eps * sigma_max): the two Jacobi SVDs agree within the
+    bound :func:`relative_sv` states (their distance from a 450-digit SVD is
+    tests/test_controllability_accuracy.py's).
     """
     m = flexmodel.load_model("single_link")
     h = m.subsystem("horizontal")
     th, p = h.arguments({}, None)
     C = np.array(ctl.krylov_matrix(h)(th, p))
     a, sweeps = ctl.jacobi_sv(C)
-    b = ctl.relative_sv(C)
-    assert a[0] / a[-1] > 1e30
-    np.testing.assert_allclose(a, b, rtol=1e-13)
+    b, err = ctl.relative_sv(C, errors=True)
+    assert a[0] / a[-1] > 1e70
+    assert np.all(np.abs(a / b - 1) <= err) and err.max() < 0.05
     assert sweeps > 10  # more than the fixed count of the SX SVD
     gesdd = np.linalg.svd(C, compute_uv=False)
     assert abs(gesdd[-1] - b[-1]) > 1e-3 * b[-1]  # the plain SVD has lost the small value

@@ -23,13 +23,17 @@ For ``m = 2`` (both subsystems of FLEBOT II) these closed forms are used; for
 ``m > 2`` (the horizontal subsystem of ``arm3``, the single link) the
 Cauchy-Binet identity no longer gives ``sigma_min`` and
 :func:`jacobi_singular_values`, an unrolled one-sided Jacobi SVD in SX, does
-(accurate relative to each value, any ``m``, any number of inputs).
+(any ``m``, any number of inputs; backward stable).
 
 Numbers without a graph: for ``m > 2`` :func:`sigma`, :func:`sigma_grid` and
 :func:`controllability_number` do not build the symbolic SVD (its graph grows
 like ``sweeps m^3 nj``: about 4 s of CasADi construction for a 20-segment
 boom).  They form C2 from the numeric blocks and take its singular values to
-relative accuracy with LAPACK's preconditioned Jacobi SVD (:func:`relative_sv`);
+relative accuracy with LAPACK's preconditioned Jacobi SVD (:func:`relative_sv`),
+each value with a bound on its error: C2 is graded by columns, and beyond a
+dozen modes or so its small values, and the ratio, have no correct digit in
+double precision, which the bound says (the time-scaled ratio keeps digits
+longer);
 :func:`jacobi_sv` is the same one-sided Jacobi as the SX one in numpy
 (batched, round-robin, sweeping until every pair of rows is orthogonal to
 rounding instead of a fixed count), the cross-check and the measure of how
@@ -148,9 +152,11 @@ def jacobi_singular_values(C: ca.SX, sweeps: int = JACOBI_SWEEPS) -> ca.SX:
 
     One-sided Jacobi on the rows, unrolled for a fixed number of sweeps: each
     rotation makes a pair of rows orthogonal; at convergence the row norms
-    are the singular values.  Accurate to rounding relative to each value,
-    small ones included (no C C^T is formed).  A pair that is already
-    orthogonal is left alone (no division by zero).
+    are the singular values (no C C^T is formed).  Backward stable: each
+    value within about ``eps sigma_1`` of the exact one; the small values of
+    a Krylov matrix graded over many decades may have fewer digits (the
+    bounds of :func:`relative_sv`).  A pair that is already orthogonal is
+    left alone (no division by zero).
     """
     m = C.shape[0]
     rows = [C[i, :] for i in range(m)]
@@ -321,8 +327,8 @@ def jacobi_sv(C: np.ndarray, max_sweeps: int = JACOBI_MAX_SWEEPS) -> tuple[np.nd
 
     The one-sided Jacobi SVD of :func:`jacobi_singular_values` in numbers:
     each rotation makes a pair of rows orthogonal, the row norms at
-    convergence are the singular values (accurate relative to each value,
-    no ``C C^T`` formed).  Disjoint pairs are rotated together (the
+    convergence are the singular values (no ``C C^T`` formed; backward
+    stable, the bounds of :func:`relative_sv` without its ``kappa(B)`` one).  Disjoint pairs are rotated together (the
     round-robin order: ``m - 1`` rounds per sweep) and every matrix of the
     batch at once; the sweeps stop when no pair of any matrix is further
     from orthogonal than ``eps sqrt(|r_i|^2 |r_j|^2)``.
@@ -385,24 +391,50 @@ def jacobi_sv(C: np.ndarray, max_sweeps: int = JACOBI_MAX_SWEEPS) -> tuple[np.nd
     return np.moveaxis(sv, 0, -1).reshape(batch + (m,)), sweeps
 
 
-def relative_sv(C: np.ndarray) -> np.ndarray:
+#: The error bounds' tolerance of :func:`relative_sv` below which the column-scaled
+#: condition number is not computed (the absolute bound is already this tight).
+_KAPPA_NEEDED = 1e-6
+
+
+def relative_sv(C: np.ndarray, errors: bool = False):  # type: ignore[no-untyped-def]
     """Singular values (descending) of m x k matrices ``C`` (..., m, k), k >= m, to relative accuracy.
 
     LAPACK's preconditioned one-sided Jacobi SVD (``dgejsv``, Drmac and
-    Veselic) on each ``C^T``: each value accurate relative to itself, the
-    tiny ones of a Krylov matrix included (no ``C C^T`` is formed).  Agrees
-    with :func:`jacobi_sv` to a few ulps; a matrix it does not converge on is
-    handed to :func:`jacobi_sv`.
+    Veselic), no ``C C^T`` formed.  The Krylov matrices C2 are graded by
+    columns (block ``k`` grows like ``omega^(2k)``): a square one is given to
+    ``dgejsv`` as it is, with column pivoting (``JOBA='C'``, whose accuracy
+    column scaling cannot spoil); a wide one (several inputs) as its
+    transpose, graded by rows, with row and column pivoting (``JOBA='F'``).
+    A matrix it does not converge on is handed to :func:`jacobi_sv`.
+
+    ``errors=True`` also returns a bound on each value's relative error:
+
+    * always ``e_i = c eps sigma_1 / sigma_i`` (``c = 4 sqrt(m k)``): every
+      backward-stable SVD errs by at most about ``eps sigma_1`` in each value;
+    * for a square matrix also ``c eps kappa(B)``, with ``B`` the matrix
+      with unit columns (``C = B D``): the value's error does not grow with
+      the grading (Demmel and Veselic), only with ``B``'s condition number,
+      computed where the first bound is above ``1e-6``.
+
+    A value whose bound is 1 or more has no correct digit: for ``m`` of 20
+    or so the Krylov matrix's ratio ``sigma_min/sigma_max`` (1e-60 and
+    below) is beyond double precision however it is computed.  The bound
+    and its factor ``c`` are checked against a 450-digit SVD in
+    ``tests/test_controllability_accuracy.py``.
 
     Parameters
     ----------
     C : ndarray (..., m, k)
         The matrices, ``k >= m``.
+    errors : bool, optional
+        Also return the error bounds.
 
     Returns
     -------
-    ndarray (..., m)
+    sigma : ndarray (..., m)
         The singular values of each matrix, descending.
+    error : ndarray (..., m)
+        With ``errors=True``: the bound on each value's relative error [-].
 
     Raises
     ------
@@ -413,35 +445,78 @@ def relative_sv(C: np.ndarray) -> np.ndarray:
     m, k = C.shape[-2:]
     flat = C.reshape((-1, m, k))
     out = np.empty((flat.shape[0], m))
+    graded = np.zeros(flat.shape[0], dtype=bool)  # the square, column-pivoted route
     for i, Ci in enumerate(flat):
-        sva, _, _, work, _, info = dgejsv(Ci.T, joba=0, jobu=3, jobv=3, jobr=0, jobp=0)
+        if k == m:
+            sva, _, _, work, _, info = dgejsv(Ci, joba=0, jobu=3, jobv=3, jobr=0, jobp=0)
+        else:
+            sva, _, _, work, _, info = dgejsv(Ci.T, joba=2, jobu=3, jobv=3, jobr=0, jobp=0)
         if info == 0 and work[1] != 0:
             out[i] = -np.sort(-sva * (work[0] / work[1]))
+            graded[i] = k == m
         else:
             out[i] = jacobi_sv(Ci)[0]
-    return out.reshape(C.shape[:-2] + (m,))
+    sv = out.reshape(C.shape[:-2] + (m,))
+    if not errors:
+        return sv
+    c = 4.0 * np.sqrt(m * k) * np.finfo(float).eps
+    with np.errstate(divide="ignore", invalid="ignore"):
+        err = c * np.where(out > 0, out[:, :1] / out, np.inf)
+    need = graded & (err[:, -1] > _KAPPA_NEEDED)
+    if need.any():
+        cols = np.linalg.norm(flat[need], axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            B = flat[need] / np.where(cols > 0, cols, 1.0)[:, None, :]
+            sb = np.linalg.svd(B, compute_uv=False)
+            kappa = np.where((cols > 0).all(axis=1) & (sb[:, -1] > 0), sb[:, 0] / sb[:, -1], np.inf)
+        err[need] = np.minimum(err[need], c * kappa[:, None])
+    return sv, err.reshape(sv.shape)
 
 
-def _krylov_numbers(sub: Subsystem, M: np.ndarray, K: np.ndarray) -> dict[str, np.ndarray]:
-    """C2 raw and time-scaled, omega_ref, from batches of M and K (N, n, n)."""
+def _closed_form_errors(sigma: np.ndarray, sub: Subsystem) -> dict[str, np.ndarray]:
+    """The error bounds of :func:`relative_sv` (the first one) for values of :func:`sigma_function`.
+
+    ``sigma`` (..., 2m), each value twice: the closed forms of ``m <= 2`` (and
+    the SX Jacobi SVD) are backward stable, each value within about ``eps
+    sigma_1`` of the exact one.
+    """
+    m, k = sub.n_elastic, sub.n_elastic * sub.n_joints
+    c = 4.0 * np.sqrt(m * k) * np.finfo(float).eps
+    with np.errstate(divide="ignore", invalid="ignore"):
+        err = c * np.where(sigma > 0, sigma[..., :1] / sigma, np.inf)
+    return {"error": err, "ratio_error": err[..., 0] + err[..., -1]}
+
+
+def _krylov_numbers(
+    sub: Subsystem, M: np.ndarray, K: np.ndarray, scaled: bool = True
+) -> dict[str, np.ndarray]:
+    """C2 raw (and time-scaled unless ``scaled=False``), omega_ref, from batches of M and K (N, n, n).
+
+    The blocks are copied contiguous before the batched products: NumPy's
+    stacked matmul on strided views of (N, n, n) is several times slower.
+    """
     nj, m = sub.n_joints, sub.n_elastic
-    M11, M12, M22, K22 = M[:, :nj, :nj], M[:, :nj, nj:], M[:, nj:, nj:], K[:, nj:, nj:]
+    M11 = np.ascontiguousarray(M[:, :nj, :nj])
+    M12 = np.ascontiguousarray(M[:, :nj, nj:])
+    M21 = np.ascontiguousarray(M[:, nj:, :nj])
+    M22 = M[:, nj:, nj:]
+    K22 = np.ascontiguousarray(K[:, nj:, nj:])
     M11inv = np.linalg.inv(M11)
-    M21 = np.swapaxes(M12, 1, 2)
-    S = np.linalg.inv(M22 - M21 @ M11inv @ M12)
-    P = -S @ M21 @ M11inv
+    S = np.linalg.inv(M22 - (M21 @ M11inv) @ M12)
+    P = -((S @ M21) @ M11inv)
     SK = S @ K22
     omega_ref = np.sqrt(np.trace(SK, axis1=1, axis2=2) / m)
-    blocks, scaled, cur = [], [], P
+    C2 = np.empty((M.shape[0], m, m * nj))
+    cur = P
     for k in range(m):
-        blocks.append(cur)
-        scaled.append(cur / omega_ref[:, None, None] ** (2 * k))
-        cur = -SK @ cur
-    return {
-        "C2": np.concatenate(blocks, axis=2),
-        "C2s": np.concatenate(scaled, axis=2),
-        "omega_ref": omega_ref,
-    }
+        C2[:, :, k * nj : (k + 1) * nj] = cur
+        cur = -(SK @ cur)
+    out = {"C2": C2, "omega_ref": omega_ref}
+    if scaled:
+        # column block k divided by omega_ref^(2k)
+        power = np.repeat(np.arange(m) * 2.0, nj)
+        out["C2s"] = C2 / omega_ref[:, None, None] ** power[None, None, :]
+    return out
 
 
 def _sigma_numbers(
@@ -451,15 +526,17 @@ def _sigma_numbers(
 
     ``scaled=False`` leaves out the time-scaled singular values (half the SVDs).
     """
-    kr = _krylov_numbers(sub, M, K)
+    kr = _krylov_numbers(sub, M, K, scaled)
     out: dict[str, np.ndarray] = {}
     pairs = ((kr["C2"], ""), (kr["C2s"], "_scaled")) if scaled else ((kr["C2"], ""),)
     for C, name in pairs:
-        sv = relative_sv(C)
+        sv, err = relative_sv(C, errors=True)
         with np.errstate(invalid="ignore", divide="ignore"):
             ratio = np.where(sv[:, 0] > 0, sv[:, -1] / sv[:, 0], np.nan)
         out["sigma" + name] = np.repeat(sv, 2, axis=1)
         out["ratio" + name] = ratio
+        out["sigma" + name + "_error"] = np.repeat(err, 2, axis=1)
+        out["ratio" + name + "_error"] = err[:, 0] + err[:, -1]
     out["omega_ref"] = kr["omega_ref"]
     n = M.shape[0]
     with np.errstate(over="ignore"):  # det C2 overflows to +-inf for many modes, as in SX
@@ -473,7 +550,10 @@ def sigma(
     """Singular values of Gc and derived measures at one configuration [rad].
 
     The outputs of :func:`sigma_function`; for ``m > 2`` computed in numbers
-    (:func:`jacobi_sv`), without building the symbolic SVD.
+    (:func:`relative_sv`), without building the symbolic SVD.  With each
+    value comes a bound on its relative error: the Krylov matrix of many
+    modes is graded beyond double precision, and a ratio whose bound is 1 or
+    more is not a number to read.
 
     Parameters
     ----------
@@ -489,7 +569,10 @@ def sigma(
     dict
         ``sigma`` (2m,) singular values of Gc, descending, and ``sigma_scaled`` of the time-scaled
         matrix [SI units of Gc]; ``ratio`` and ``ratio_scaled`` (sigma_min/sigma_max [-]);
-        ``omega_ref`` [rad/s]; ``det_C2`` (one input: the signed, eigenvector-free measure).
+        ``omega_ref`` [rad/s]; ``det_C2`` (one input: the signed, eigenvector-free measure);
+        ``sigma_error``, ``sigma_scaled_error`` (2m,) bounds on each value's relative error and
+        ``ratio_error``, ``ratio_scaled_error`` on the ratios' [-] (:func:`relative_sv`; 1 or
+        more: no correct digit).
 
     Raises
     ------
@@ -510,6 +593,10 @@ def sigma(
     for key, val in out.items():
         arr = np.array(val).ravel()
         res[key] = arr if key.startswith("sigma") else float(arr[0])
+    for name in ("sigma", "sigma_scaled"):
+        e = _closed_form_errors(np.asarray(res[name]), sub)
+        res[name + "_error"] = e["error"]
+        res[name.replace("sigma", "ratio") + "_error"] = float(e["ratio_error"])
     return res
 
 
@@ -548,8 +635,8 @@ def sigma_grid(
     Returns
     -------
     dict of str to ndarray
-        The entries of :func:`sigma`, each of the broadcast shape (+ ``(2m,)`` for the singular
-        values).
+        The entries of :func:`sigma` (with their error bounds), each of the broadcast shape
+        (+ ``(2m,)`` for the singular values).
 
     Raises
     ------
@@ -580,6 +667,10 @@ def sigma_grid(
             res[key] = arr.T.reshape(shape + (arr.shape[0],))
         else:
             res[key] = arr.reshape(shape)
+    for name in ("sigma", "sigma_scaled"):
+        e = _closed_form_errors(res[name], sub)
+        res[name + "_error"] = e["error"]
+        res[name.replace("sigma", "ratio") + "_error"] = e["ratio_error"]
     return res
 
 

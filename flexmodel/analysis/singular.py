@@ -51,6 +51,7 @@ from flexmodel.analysis.singular_cuts import (
 from flexmodel.analysis.singular_summaries import (
     controllability_number,
     min_ratio,
+    min_ratio_bounds,
     root_sensitivity,
 )
 from flexmodel.analysis.singular_system import (
@@ -82,6 +83,7 @@ __all__ = [
     "trace_line",
     "controllability_number",
     "min_ratio",
+    "min_ratio_bounds",
     "root_sensitivity",
     "clear_cache",
     "DEFAULT_MODES",

@@ -12,6 +12,7 @@ the derivative of a point of a singular line with respect to the parameters
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -19,12 +20,16 @@ import numpy as np
 from flexmodel.analysis.controllability import sigma, sigma_grid
 from flexmodel.analysis.singular_cuts import verify_point
 from flexmodel.analysis.singular_system import labelled_system, singular_plane
+from flexmodel.core.errors import NumericalError
 from flexmodel.core.model import Config, Plane, Subsystem
 from flexmodel.core.params import Parameters
 
 __all__ = [
     "controllability_number",
     "min_ratio",
+    "min_ratio_bounds",
+    "RatioMinimum",
+    "FIRST_POINTS",
     "root_sensitivity",
 ]
 
@@ -64,6 +69,43 @@ def controllability_number(
     }
 
 
+#: Grid points evaluated before :func:`min_ratio_bounds` decides that a subsystem's
+#: ratio is beyond double precision everywhere (every value without a correct digit).
+FIRST_POINTS = 1024
+
+
+@dataclass(frozen=True)
+class RatioMinimum:
+    """The smallest ``sigma_min/sigma_max`` on a grid, with what rounding leaves of it.
+
+    Attributes
+    ----------
+    ratio : float
+        The smallest computed ratio [-].
+    a, b : float
+        The plane's angles where it is [rad] (``a`` NaN on a one-angle plane).
+    lower, upper : float
+        Bounds on the grid's true smallest ratio [-], from each point's error
+        bound (:func:`~flexmodel.analysis.controllability.relative_sv`).
+    points, grid : int
+        The grid points evaluated, of ``grid``: fewer when the first
+        :data:`FIRST_POINTS` already have no correct digit (then ``lower`` is 0).
+    """
+
+    ratio: float
+    a: float
+    b: float
+    lower: float
+    upper: float
+    points: int
+    grid: int
+
+    @property
+    def resolved(self) -> bool:
+        """True if the smallest ratio is known to one digit (``upper < 2 lower``)."""
+        return self.points == self.grid and self.upper < 2 * self.lower
+
+
 def min_ratio(
     sub: Subsystem, params: Parameters | None = None, n: int = 181, plane: Plane | None = None
 ) -> tuple[float, float, float]:
@@ -72,6 +114,8 @@ def min_ratio(
     Returns (ratio, a, b) at the minimising grid point [rad] (``a`` NaN on a
     one-angle plane).  For FLEBOT II's vertical subsystem (two inputs, which
     depends on theta3 only) the scan runs over theta3 at theta2 = 0.
+    :func:`min_ratio_bounds` also says how much of the number rounding
+    leaves; this function refuses a minimum without a correct digit.
 
     Parameters
     ----------
@@ -88,28 +132,85 @@ def min_ratio(
     -------
     tuple of (float, float, float)
         The ratio [-] and the plane's angles where it is smallest [rad].
+
+    Raises
+    ------
+    NumericalError
+        If the smallest ratio is not resolved in double precision (the Krylov
+        matrix of many modes: see :func:`min_ratio_bounds`).
+    """
+    r = min_ratio_bounds(sub, params, n, plane)
+    if not r.resolved:
+        raise NumericalError(
+            f"sigma_min/sigma_max of the {sub.name} subsystem is not resolved in double "
+            f"precision: the smallest is below {r.upper:.1e}, its error bound is larger "
+            "than itself (the Krylov matrix of many modes; the time-scaled ratio is the "
+            "measure to read)"
+        )
+    return r.ratio, r.a, r.b
+
+
+def min_ratio_bounds(
+    sub: Subsystem, params: Parameters | None = None, n: int = 181, plane: Plane | None = None
+) -> RatioMinimum:
+    """The smallest sigma_min/sigma_max over a grid of the plane, and bounds on it.
+
+    The grid is that of :func:`min_ratio`.  Each point's ratio comes with a
+    bound ``e`` on its relative error (:func:`~flexmodel.analysis.controllability.sigma_grid`);
+    the grid's true minimum lies between the smallest ``r (1 - e)`` and
+    ``r (1 + e)`` at the smallest ``r``.  If none of the first
+    :data:`FIRST_POINTS` points has a correct digit, the rest are not
+    computed (a subsystem of many modes: every ratio is beyond double
+    precision) and the bounds are 0 and the smallest ``r (1 + e)`` so far.
+
+    Parameters
+    ----------
+    sub : Subsystem
+        The subsystem.
+    params : Parameters, optional
+        The parameters (default: the model's defaults).
+    n : int, optional
+        Grid points per angle.
+    plane : Plane, optional
+        The plane (default: the model's default plane).
+
+    Returns
+    -------
+    RatioMinimum
+        The minimum, where it is, and its bounds.
     """
     plane = singular_plane(sub, plane)
     t = np.linspace(-math.pi, math.pi, n)
     if len(plane.vary) == 0:
-        r = controllability_number(sub, params)
-        return r["ratio"], math.nan, math.nan
+        out = sigma(sub, {}, params)
+        r, e = float(out["ratio"]), float(out["ratio_error"])
+        return RatioMinimum(r, math.nan, math.nan, r * max(0.0, 1 - e), r * (1 + e), 1, 1)
     use = [j for j in plane.vary if j in sub.configuration]
     if len(plane.vary) == 2 and len(use) == 2:
         A, B = np.meshgrid(t, t, indexing="ij")
-        g = sigma_grid(sub, A, B, params, plane, scaled=False)
-        k = np.unravel_index(int(np.nanargmin(g["ratio"])), A.shape)
-        return float(g["ratio"][k]), float(A[k]), float(B[k])
-    if len(plane.vary) == 2:
+        a, b = A.ravel(), B.ravel()
+    elif len(plane.vary) == 2:
         # the model depends on one of the two angles only: scan that one
         other = 1 if plane.vary[1] in use or not use else 0
-        arrays = [np.zeros_like(t), t] if other == 1 else [t, np.zeros_like(t)]
-        g = sigma_grid(sub, arrays[0], arrays[1], params, plane, scaled=False)
-        j = int(np.nanargmin(g["ratio"]))
-        return float(g["ratio"][j]), float(arrays[0][j]), float(arrays[1][j])
-    g = sigma_grid(sub, t, None, params, plane, scaled=False)
-    j = int(np.nanargmin(g["ratio"]))
-    return float(g["ratio"][j]), math.nan, float(t[j])
+        a, b = (np.zeros_like(t), t) if other == 1 else (t, np.zeros_like(t))
+    else:
+        a, b = np.full_like(t, math.nan), t
+    one = len(plane.vary) == 1
+    ratio, error = np.empty(0), np.empty(0)
+    for start in range(0, len(a), FIRST_POINTS):
+        stop = start + FIRST_POINTS
+        g = sigma_grid(sub, b[start:stop] if one else a[start:stop],
+                       None if one else b[start:stop], params, plane, scaled=False)  # fmt: skip
+        ratio = np.concatenate([ratio, g["ratio"]])
+        error = np.concatenate([error, g["ratio_error"]])
+        if start == 0 and not (error < 1).any():
+            break
+    with np.errstate(invalid="ignore"):
+        k = int(np.nanargmin(ratio))
+        lower = float(np.nanmin(ratio * np.maximum(0.0, 1 - error)))
+    r = float(ratio[k])
+    return RatioMinimum(r, float(a[k]), float(b[k]), lower, r * (1 + float(error[k])),
+                        len(ratio), len(a))  # fmt: skip
 
 
 def root_sensitivity(

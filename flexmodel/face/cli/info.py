@@ -120,9 +120,14 @@ def _cmd_modes(args: argparse.Namespace, model: Model) -> int:
         "free_hz": modes.free_rad_s / (2 * math.pi),
         "clamped_hz": modes.clamped_rad_s / (2 * math.pi),
         "sigma": sv["sigma"],
-        "sigma_ratio": sv["ratio"],
+        # a ratio known to within less than a factor of 2 is given as null (relative_sv)
+        "sigma_ratio": sv["ratio"] if _resolved(sv["ratio_error"]) else None,
         "sigma_scaled": sv["sigma_scaled"],
-        "sigma_ratio_scaled": sv["ratio_scaled"],
+        "sigma_ratio_scaled": sv["ratio_scaled"] if _resolved(sv["ratio_scaled_error"]) else None,
+        "sigma_error": sv["sigma_error"],
+        "sigma_scaled_error": sv["sigma_scaled_error"],
+        "sigma_ratio_error": sv["ratio_error"],
+        "sigma_ratio_scaled_error": sv["ratio_scaled_error"],
         "det_C2": sv["det_C2"],
         "coupling": coupling["participation"],
         "coupling_reaction": coupling["reaction"],
@@ -144,12 +149,30 @@ def _cmd_modes(args: argparse.Namespace, model: Model) -> int:
                 f"{f / (2 * math.pi):>10.6f}"
             )
         yield "singular values of Gc: " + ", ".join(f"{x:.6g}" for x in np.atleast_1d(sv["sigma"]))
-        yield f"sigma_min/sigma_max = {sv['ratio']:.3e} (scaled: {sv['ratio_scaled']:.3e})"
+        lost = int(np.sum(np.asarray(sv["sigma_error"]) >= 1.0))
+        if lost:
+            yield (
+                f"  (the last {lost} of them have no correct digit: the Krylov matrix of "
+                f"{sub.n_elastic} modes is graded beyond double precision)"
+            )
+
+        def ratio(key: str) -> str:
+            if _resolved(sv[key + "_error"]):
+                return f"{sv[key]:.3e}"
+            return f"not resolved (computed {sv[key]:.1e}, error bound {sv[key + '_error']:.0e})"
+
+        yield f"sigma_min/sigma_max = {ratio('ratio')} (scaled: {ratio('ratio_scaled')})"
         yield "modal participation (0 = uncontrollable): " + ", ".join(
             f"mode {i + 1}: {x:.3e}" for i, x in enumerate(coupling["participation"])
         )
 
     return C.emit(args, out, text)
+
+
+def _resolved(error: Any) -> bool:
+    """A ratio with this relative error bound is known to within a factor of 2."""
+    e = float(error)
+    return 1.0 + e < 2.0 * (1.0 - e)
 
 
 # ---------------------------------------------------------------------------

@@ -15,7 +15,7 @@ from flexmodel.analysis import (
     controllability_number,
     crossings,
     lines_json,
-    min_ratio,
+    min_ratio_bounds,
     select_modes,
     singular_lines,
     singular_points,
@@ -232,15 +232,20 @@ def _cmd_lines(args: argparse.Namespace, model: Model) -> int:
         out["workers"] = min(args.workers, len(modes))
         out["lines"] = lines_json(lines)
         out["untraced"] = [{"mode": ln.mode, "failure": ln.failure} for ln in lines if ln.failure]
-    ratio, ra, rb = min_ratio(sub, params, plane=plane)
+    least = min_ratio_bounds(sub, params, plane=plane)
     at: dict[str, float] = {}
     if len(plane.vary) == 2:
-        at = dict(zip(plane.vary, (ra, rb)))
+        at = dict(zip(plane.vary, (least.a, least.b)))
     elif len(plane.vary) == 1:
-        at = {plane.vary[0]: rb}
+        at = {plane.vary[0]: least.b}
     out["min_sigma_ratio"] = {
-        "ratio": ratio,
-        **{f"{k}_deg": math.degrees(v) for k, v in at.items()},
+        # a ratio without a correct digit is not printed as a number (relative_sv)
+        "ratio": least.ratio if least.resolved else None,
+        "lower": least.lower,
+        "upper": least.upper,
+        "resolved": least.resolved,
+        "grid_points": least.points,
+        **({f"{k}_deg": math.degrees(v) for k, v in at.items()} if least.resolved else {}),
     }
 
     def text() -> Iterator[str]:
@@ -255,13 +260,22 @@ def _cmd_lines(args: argparse.Namespace, model: Model) -> int:
                 f"{np.degrees(ln.a.max()):.2f}] deg (unwrapped)"
                 + (f"; not followed to its end: {ln.failure}" if ln.failure else "")
             )
+        if not least.resolved:
+            yield (
+                f"min sigma_min/sigma_max: below {least.upper:.1e}, not resolved in double "
+                f"precision ({least.points} of {least.grid} grid points: the Krylov matrix of "
+                f"{sub.n_elastic} modes; read the time-scaled ratio, flexmodel modes)"
+            )
+            return
         where = ", ".join(
-            f"{k[:-4]} = {v:.1f} deg" for k, v in out["min_sigma_ratio"].items() if k != "ratio"
+            f"{k[:-4]} = {v:.1f} deg"
+            for k, v in out["min_sigma_ratio"].items()
+            if k.endswith("_deg")
         )
         yield (
-            f"min sigma_min/sigma_max on a 2-deg grid = {ratio:.3e} at {where}"
+            f"min sigma_min/sigma_max on a 2-deg grid = {least.ratio:.3e} at {where}"
             if where
-            else f"sigma_min/sigma_max = {ratio:.3e} (no joint angle to vary)"
+            else f"sigma_min/sigma_max = {least.ratio:.3e} (no joint angle to vary)"
         )
 
     return C.emit(args, out, text)
