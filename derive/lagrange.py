@@ -69,12 +69,31 @@ class ChainModel:
     def simplify(self, e: sp.Expr) -> sp.Expr:
         return trig.normal(e, self.pairs)
 
+    def normal_matrix(self, mat: sp.Matrix) -> sp.Matrix:
+        """``mat.applyfunc(self.simplify)``: in the ring (``trig.PolyForm``) when it holds every entry.
+
+        The same normal form either way (tests/test_derive.py); entries outside the
+        rational polynomials (a ``1/EI``, a ``sqrt(3)``) take :meth:`simplify`.
+        """
+        entries = list(mat)
+        if not entries:
+            return mat
+        try:
+            pf = self._polyform(entries)
+            out = [pf.expr(pf.reduce(pf.poly(e))) for e in entries]
+        except ValueError:
+            return mat.applyfunc(self.simplify)
+        return sp.Matrix(mat.rows, mat.cols, out)
+
     def _setup_coordinates(self) -> None:
         ch = self.chain
         generic = list(ch.generic)
         Cg = beams.relative_compliance(ch, self.simplify) if generic else sp.zeros(0, 0)
-        moment_names, Wg = beams.root_moment_rows(ch, self.simplify)
-        self.moment_table_names, Wt = beams.root_moment_table(ch, self.simplify)
+        # (their entries are polynomials: normalised in the ring, as a whole matrix)
+        moment_names, Wg = beams.root_moment_rows(ch, _as_is)
+        Wg = self.normal_matrix(Wg)
+        self.moment_table_names, Wt = beams.root_moment_table(ch, _as_is)
+        Wt = self.normal_matrix(Wt)
         # coordinates whose compliance vanishes identically are not coordinates
         zero = [i for i in range(len(generic)) if Cg[i, i] == 0]
         if zero:
@@ -400,15 +419,20 @@ class ChainModel:
         for nd in self.chain.nodes:
             mp = next(m for m in self.chain.masses if m.what == f"{nd.link} node {nd.k}")
             pos = mp.position.subs(self._zero_subs).subs(self._coord_subs)
-            cols.append(R1 * sp.expand(pos))
-        return sp.Matrix.hstack(*cols).applyfunc(self.simplify)
+            cols.append(R1 * pos)
+        return self.normal_matrix(sp.Matrix.hstack(*cols))
 
     @cached_property
     def rigid_points(self) -> sp.Matrix:
         """Rigid (e = 0) base-frame positions of the nodes, 3 x n_nodes, and the chain end."""
         R1 = self.chain.frame1_to_base
         cols = [R1 * nd.rigid for nd in self.chain.nodes] + [R1 * self.chain.end_point]
-        return sp.Matrix.hstack(*cols).applyfunc(self.simplify)
+        return self.normal_matrix(sp.Matrix.hstack(*cols))
+
+
+def _as_is(e: sp.Expr) -> sp.Expr:
+    """No simplification (the caller normalises the whole matrix)."""
+    return e
 
 
 def _axis(name: str) -> tuple[int, int, int]:

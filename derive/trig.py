@@ -93,12 +93,19 @@ class PolyForm:
             for pr in pairs
             if pr.s in index and pr.c in index
         ]
+        # the generators and their indices: ``diff`` by an index, not by a generator
+        # (the ring looks a generator up by comparing it with each one in turn)
         self.angle = {
-            pr.angle: (self.ring.gens[index[pr.c]], self.ring.gens[index[pr.s]])
+            pr.angle: (
+                self.ring.gens[index[pr.c]],
+                index[pr.c],
+                self.ring.gens[index[pr.s]],
+                index[pr.s],
+            )
             for pr in pairs
             if pr.s in index and pr.c in index
         }
-        self.gen = dict(zip(self.ring.symbols, self.ring.gens))
+        self.gen = index
 
     def poly(self, expr: sp.Expr) -> PolyElement:
         """``expr`` as an element of the ring (``ValueError`` when it is not one)."""
@@ -107,8 +114,8 @@ class PolyForm:
     def derivative(self, p: PolyElement, var: sp.Symbol) -> PolyElement:
         """d p / d var, a joint angle through its pair (as :func:`derivative`)."""
         if var in self.angle:
-            c, s = self.angle[var]
-            return -s * p.diff(c) + c * p.diff(s)
+            c, ic, s, is_ = self.angle[var]
+            return -s * p.diff(ic) + c * p.diff(is_)
         if var in self.gen:
             return p.diff(self.gen[var])
         return self.ring.zero

@@ -324,3 +324,10 @@ def test_polynomial_ring_path_equals_the_expression_path(which, tmp_path, derive
     if which == "mixed":
         with pytest.raises(ValueError):
             model._M_full_in_the_ring()
+    # the node positions and root-moment tables take the same ring (ChainModel.normal_matrix):
+    # unexpanded products of them, with s^2 to reduce, normalised both ways
+    R = model.rigid_points
+    products = [(R.T * R)[:4, :4]] + [(W * W.T)[:3, :3] for W in (model.W, model.W_table) if W.rows]
+    for raw in products:
+        assert model.normal_matrix(raw) == raw.applyfunc(model.simplify)
+    assert products[0].applyfunc(model.simplify) != products[0]  # there is work to do

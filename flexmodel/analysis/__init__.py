@@ -14,6 +14,7 @@ from flexmodel.analysis.controllability import (
     krylov_matrix,
     modal_coupling,
     relative_sv,
+    resolved,
     sigma,
     sigma_function,
     sigma_grid,
@@ -53,6 +54,7 @@ from flexmodel.analysis.singular_cuts import (
     verify_point,
 )
 from flexmodel.analysis.singular_summaries import (
+    RatioMinimum,
     controllability_number,
     min_ratio,
     min_ratio_bounds,
@@ -103,6 +105,7 @@ __all__ = [
     "modal_coupling",
     "jacobi_sv",
     "relative_sv",
+    "resolved",
     "JACOBI_MAX_SWEEPS",
     "Line",
     "distance_to_lines",
@@ -126,6 +129,7 @@ __all__ = [
     "controllability_number",
     "min_ratio",
     "min_ratio_bounds",
+    "RatioMinimum",
     "root_sensitivity",
     "clear_cache",
     "DEFAULT_MODES",

@@ -80,6 +80,7 @@ __all__ = [
     "modal_coupling",
     "jacobi_sv",
     "relative_sv",
+    "resolved",
     "JACOBI_MAX_SWEEPS",
 ]
 
@@ -471,6 +472,26 @@ def relative_sv(C: np.ndarray, errors: bool = False):  # type: ignore[no-untyped
             kappa = np.where((cols > 0).all(axis=1) & (sb[:, -1] > 0), sb[:, 0] / sb[:, -1], np.inf)
         err[need] = np.minimum(err[need], c * kappa[:, None])
     return sv, err.reshape(sv.shape)
+
+
+def resolved(error: float | np.ndarray) -> bool:
+    """True if a value with this relative error bound is known to within a factor of 2.
+
+    ``(1 + e) < 2 (1 - e)``, i.e. ``e < 1/3``: the test the CLI and the
+    explorer apply before they print a ratio of :func:`sigma`.
+
+    Parameters
+    ----------
+    error : float
+        The bound on the relative error (``ratio_error`` of :func:`sigma`) [-].
+
+    Returns
+    -------
+    bool
+        Whether the value is resolved.
+    """
+    e = float(error)
+    return 1.0 + e < 2.0 * (1.0 - e)
 
 
 def _closed_form_errors(sigma: np.ndarray, sub: Subsystem) -> dict[str, np.ndarray]:

@@ -78,7 +78,7 @@ FIRST_POINTS = 1024
 class RatioMinimum:
     """The smallest ``sigma_min/sigma_max`` on a grid, with what rounding leaves of it.
 
-    Attributes
+    Parameters
     ----------
     ratio : float
         The smallest computed ratio [-].
@@ -102,7 +102,7 @@ class RatioMinimum:
 
     @property
     def resolved(self) -> bool:
-        """True if the smallest ratio is known to one digit (``upper < 2 lower``)."""
+        """True if the smallest ratio is known to within a factor of 2 (``upper < 2 lower``)."""
         return self.points == self.grid and self.upper < 2 * self.lower
 
 

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from flexmodel.analysis import modal_coupling, sigma
+from flexmodel.analysis import modal_coupling, resolved, sigma
 from flexmodel.core.errors import ConfigurationError
 from flexmodel.core.loading import load_model, shipped_models
 from flexmodel.core.model import Model
@@ -121,9 +121,9 @@ def _cmd_modes(args: argparse.Namespace, model: Model) -> int:
         "clamped_hz": modes.clamped_rad_s / (2 * math.pi),
         "sigma": sv["sigma"],
         # a ratio known to within less than a factor of 2 is given as null (relative_sv)
-        "sigma_ratio": sv["ratio"] if _resolved(sv["ratio_error"]) else None,
+        "sigma_ratio": sv["ratio"] if resolved(sv["ratio_error"]) else None,
         "sigma_scaled": sv["sigma_scaled"],
-        "sigma_ratio_scaled": sv["ratio_scaled"] if _resolved(sv["ratio_scaled_error"]) else None,
+        "sigma_ratio_scaled": sv["ratio_scaled"] if resolved(sv["ratio_scaled_error"]) else None,
         "sigma_error": sv["sigma_error"],
         "sigma_scaled_error": sv["sigma_scaled_error"],
         "sigma_ratio_error": sv["ratio_error"],
@@ -157,7 +157,7 @@ def _cmd_modes(args: argparse.Namespace, model: Model) -> int:
             )
 
         def ratio(key: str) -> str:
-            if _resolved(sv[key + "_error"]):
+            if resolved(sv[key + "_error"]):
                 return f"{sv[key]:.3e}"
             return f"not resolved (computed {sv[key]:.1e}, error bound {sv[key + '_error']:.0e})"
 
@@ -167,12 +167,6 @@ def _cmd_modes(args: argparse.Namespace, model: Model) -> int:
         )
 
     return C.emit(args, out, text)
-
-
-def _resolved(error: Any) -> bool:
-    """A ratio with this relative error bound is known to within a factor of 2."""
-    e = float(error)
-    return 1.0 + e < 2.0 * (1.0 - e)
 
 
 # ---------------------------------------------------------------------------

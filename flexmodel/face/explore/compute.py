@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from flexmodel import dynamics
-from flexmodel.analysis import frequency_sensitivities, modal_coupling, sigma
+from flexmodel.analysis import frequency_sensitivities, modal_coupling, resolved, sigma
 from flexmodel.analysis import maps as sigma_maps
 from flexmodel.analysis.lines import Line, distance_to_lines
 from flexmodel.analysis.singular import singular_lines
@@ -67,7 +67,8 @@ class Numbers:
     clamped_rad_s, free_rad_s : ndarray
         Clamped and free frequencies, ascending [rad/s].
     ratio : float
-        sigma_min/sigma_max of Gc [-].
+        sigma_min/sigma_max of Gc [-] (NaN where it is not resolved in double precision:
+        :func:`~flexmodel.analysis.controllability.relative_sv`).
     participation : ndarray
         Per-mode joint-effective modal mass fraction (0: uncontrollable) [-].
     law : str
@@ -149,7 +150,8 @@ def numbers(state: ExploreState, lines: list[Line] | None = None) -> Numbers:
     return Numbers(
         modes.clamped_rad_s,
         modes.free_rad_s,
-        float(sv["ratio"]),  # type: ignore[arg-type]
+        # NaN where rounding leaves no digit of it (the Krylov matrix of many modes)
+        float(sv["ratio"]) if resolved(sv["ratio_error"]) else math.nan,  # type: ignore[arg-type]
         np.asarray(coupling["participation"]),
         loop.law,
         bool(loop.stabilizable),

@@ -350,7 +350,7 @@ def numbers_html(n: Numbers, names: list[str]) -> str:
     return (
         '<div id="numbers" aria-label="numbers at the configuration">'
         f'<p><span id="ratio" aria-label="sigma_min/sigma_max">sigma_min/sigma_max = '
-        f'{n.ratio:.6e}</span>; law <span id="law">{n.law}</span> '
+        f'{"not resolved" if math.isnan(n.ratio) else format(n.ratio, ".6e")}</span>; law <span id="law">{n.law}</span> '
         f'(<span id="stabilizable">{status}</span>)</p>'
         '<table id="numbers-table" aria-label="numbers per mode" '
         'style="border-collapse: collapse; font-family: monospace; font-size: 12px">'
