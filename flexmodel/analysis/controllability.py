@@ -77,6 +77,7 @@ __all__ = [
     "sigma_function",
     "sigma",
     "sigma_grid",
+    "sigma_configurations",
     "modal_coupling",
     "jacobi_sv",
     "relative_sv",
@@ -417,6 +418,8 @@ def relative_sv(C: np.ndarray, errors: bool = False):  # type: ignore[no-untyped
       the grading (Demmel and Veselic), only with ``B``'s condition number,
       computed where the first bound is above ``1e-6``.
 
+    The bounds are those of the SVD of ``C`` as given: a C2 formed in
+    floating point also carries the rounding of its blocks and powers.
     A value whose bound is 1 or more has no correct digit: for ``m`` of 20
     or so the Krylov matrix's ratio ``sigma_min/sigma_max`` (1e-60 and
     below) is beyond double precision however it is computed.  The bound
@@ -474,24 +477,24 @@ def relative_sv(C: np.ndarray, errors: bool = False):  # type: ignore[no-untyped
     return sv, err.reshape(sv.shape)
 
 
-def resolved(error: float | np.ndarray) -> bool:
-    """True if a value with this relative error bound is known to within a factor of 2.
+def resolved(error: float | np.ndarray) -> np.ndarray:
+    """True where a value with this relative error bound is known to within a factor of 2.
 
-    ``(1 + e) < 2 (1 - e)``, i.e. ``e < 1/3``: the test the CLI and the
-    explorer apply before they print a ratio of :func:`sigma`.
+    ``(1 + e) < 2 (1 - e)``, i.e. ``e < 1/3``: the test the CLI, the maps and
+    the explorer apply before they show a value of :func:`sigma`.
 
     Parameters
     ----------
-    error : float
-        The bound on the relative error (``ratio_error`` of :func:`sigma`) [-].
+    error : float or ndarray
+        The bounds on the relative error (``ratio_error`` of :func:`sigma`) [-].
 
     Returns
     -------
-    bool
-        Whether the value is resolved.
+    ndarray of bool
+        Whether each value is resolved (0-d for a float).
     """
-    e = float(error)
-    return 1.0 + e < 2.0 * (1.0 - e)
+    e = np.asarray(error, dtype=float)
+    return np.asarray(1.0 + e < 2.0 * (1.0 - e))
 
 
 def _closed_form_errors(sigma: np.ndarray, sub: Subsystem) -> dict[str, np.ndarray]:
@@ -672,22 +675,48 @@ def sigma_grid(
     n = int(np.prod(shape))
     if n == 0:
         return {}
+    flat = sigma_configurations(sub, th.reshape(n, -1), params, scaled)
+    return {key: arr.reshape(shape + arr.shape[1:]) for key, arr in flat.items()}
+
+
+def sigma_configurations(
+    sub: Subsystem, theta: np.ndarray, params: Parameters | None = None, scaled: bool = True
+) -> dict[str, np.ndarray]:
+    """The entries of :func:`sigma` at configurations ``theta`` (N, number of joints) [rad].
+
+    ``m > 2``: one compiled batch of M and K and :func:`relative_sv`; ``m <=
+    2``: :func:`sigma_function` mapped over the configurations.
+
+    Parameters
+    ----------
+    sub : Subsystem
+        The subsystem.
+    theta : ndarray (N, number of the model's joints)
+        The configurations, one per row [rad].
+    params : Parameters, optional
+        The parameters (default: the model's defaults).
+    scaled : bool, optional
+        Also the time-scaled values (default True; for ``m > 2`` leaving them out
+        halves the work).
+
+    Returns
+    -------
+    dict of str to ndarray
+        The entries of :func:`sigma` (with their error bounds), each with a first axis of N.
+    """
+    th = np.atleast_2d(np.asarray(theta, dtype=float))
+    n = th.shape[0]
     pvec = sub.model.pvec(params)
     res = {}
     if sub.n_elastic > 2:
-        M, K = batch_matrices(sub, th.reshape(n, -1), pvec)
-        for key, arr in _sigma_numbers(sub, M, K, scaled).items():
-            res[key] = arr.reshape(shape + arr.shape[1:])
-        return res
+        M, K = batch_matrices(sub, th, pvec)
+        return _sigma_numbers(sub, M, K, scaled)
     f = sigma_function(sub).map(n, "serial")
     P = np.repeat(pvec[:, None], n, axis=1)
-    out = f.call({"theta": th.reshape(n, -1).T, "p": P})
+    out = f.call({"theta": th.T, "p": P})
     for key, val in out.items():
         arr = np.array(val)
-        if key.startswith("sigma"):
-            res[key] = arr.T.reshape(shape + (arr.shape[0],))
-        else:
-            res[key] = arr.reshape(shape)
+        res[key] = arr.T if key.startswith("sigma") else arr.reshape(n)
     for name in ("sigma", "sigma_scaled"):
         e = _closed_form_errors(res[name], sub)
         res[name + "_error"] = e["error"]

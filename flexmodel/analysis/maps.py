@@ -3,7 +3,9 @@
 :func:`sigma` takes a subsystem and arrays ``a``, ``b`` of the two angles of a
 :class:`~flexmodel.core.model.Plane` (default: the model's default plane;
 FLEBOT II ``(theta2, theta3)``), broadcast, in radians, and evaluates the whole
-batch at once (compiled CasADi Functions, no Python loop over points).
+batch at once (compiled CasADi Functions, no Python loop over points; a
+subsystem of more than :data:`SX_SVD_MODES` modes in numbers, with the error
+bounds of :func:`~flexmodel.analysis.controllability.relative_sv`).
 :func:`plane_configurations` and :func:`save_map` are the parts every batched
 map of flexmodel shares: the configurations of a plane call and the ``.npz``
 file of a map.
@@ -17,7 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from flexmodel.analysis.controllability import sigma_values_function
+from flexmodel.analysis.controllability import (
+    resolved,
+    sigma_configurations,
+    sigma_values_function,
+)
 from flexmodel.core.model import Plane, Subsystem
 from flexmodel.core.params import Parameters
 from flexmodel.core.progress import Timed
@@ -28,7 +34,7 @@ from flexmodel.numerics.batch import (
     plane_kernel,
 )
 
-__all__ = ["sigma", "plane_configurations", "save_map"]
+__all__ = ["sigma", "plane_configurations", "save_map", "SX_SVD_MODES"]
 
 #: Configurations per second of the sigma map: ``progress=True`` reports a
 #: map expected to take over a second.
@@ -70,6 +76,11 @@ def plane_configurations(sub: Subsystem, a, b, plane: Plane | None):  # type: ig
     return th.shape[:-1], th.reshape(-1, th.shape[-1]), plane
 
 
+#: The most elastic coordinates whose map is the compiled SX SVD (its fixed sweeps
+#: converge C2 up to about 8 modes: :data:`~flexmodel.analysis.controllability.JACOBI_SWEEPS`).
+SX_SVD_MODES = 8
+
+
 @cache
 def _sigma_batch(sub: Subsystem, scaled: bool = False) -> BatchedFunction:
     return batched(sigma_values_function(sub, scaled))
@@ -109,10 +120,26 @@ def sigma(
     stderr when the map is expected to take over a second.
 
     Compiled C (see :mod:`flexmodel.numerics.batch`), evaluated on the numpy
-    buffers; ``out=`` also writes an ``.npz`` with the grid, the parameters
-    and the result.
+    buffers; for more than :data:`SX_SVD_MODES` elastic coordinates in numbers instead
+    (:func:`~flexmodel.analysis.controllability.sigma_configurations`), a value
+    whose error bound leaves no digit NaN.  ``out=`` also writes an ``.npz``
+    with the grid, the parameters and the result.
     """
     par = sub.model.Params() if params is None else params
+    if sub.n_elastic > SX_SVD_MODES:
+        # in numbers with their error bounds (relative_sv): the SX Jacobi SVD of a fixed
+        # sweep count does not converge beyond m ~ 8, and C2's small values can have no
+        # digit at all; those are NaN in the map
+        shape, th, plane = plane_configurations(sub, a, b, plane)
+        if len(th) == 0:
+            return np.zeros(shape + (2 * sub.n_elastic,))
+        with Timed(f"sigma map ({sub.name}): {len(th)} configurations", progress):
+            g = sigma_configurations(sub, th, par, scaled)
+        key = "sigma_scaled" if scaled else "sigma"
+        res = np.where(resolved(g[key + "_error"]), g[key], np.nan).reshape(shape + (-1,))
+        if out is not None:
+            save_map(out, "sigma", res, th, par, sub, plane)
+        return res
     flat = _plane_arrays(sub, a, b, plane)
     if flat is None:  # not a plane call: the generic path (and its errors)
         shape, th, plane = plane_configurations(sub, a, b, plane)
