@@ -468,9 +468,12 @@ def relative_sv(C: np.ndarray, errors: bool = False):  # type: ignore[no-untyped
         err = c * np.where(out > 0, out[:, :1] / out, np.inf)
     need = graded & (err[:, -1] > _KAPPA_NEEDED)
     if need.any():
-        cols = np.linalg.norm(flat[need], axis=1)
+        X = flat[need]
         with np.errstate(divide="ignore", invalid="ignore"):
-            B = flat[need] / np.where(cols > 0, cols, 1.0)[:, None, :]
+            # column norms without overflow (the last columns of C2 reach 1e200 and more)
+            big = np.max(np.abs(X), axis=1, keepdims=True)
+            cols = np.linalg.norm(X / np.where(big > 0, big, 1.0), axis=1) * big[:, 0, :]
+            B = X / np.where(cols > 0, cols, 1.0)[:, None, :]
             sb = np.linalg.svd(B, compute_uv=False)
             kappa = np.where((cols > 0).all(axis=1) & (sb[:, -1] > 0), sb[:, 0] / sb[:, -1], np.inf)
         err[need] = np.minimum(err[need], c * kappa[:, None])
