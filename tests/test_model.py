@@ -292,3 +292,41 @@ def test_a_subsystem_takes_the_values_of_its_own_configuration_angles():
     assert np.array_equal(a, b)
     # the model's own forms keep their meaning
     assert np.array_equal(v.theta((0.1, 0.52)), [0.0, 0.1, 0.52])
+
+
+def test_modes_of_many_coordinates_do_not_build_the_symbolic_stiffness(monkeypatch):
+    """Plumbing: for m > 2, modes, sigma and modal_coupling take K22 from the compliance.
+
+    The K, Y and e0 Functions of a 12-segment link hold the symbolic inverse of its
+    compliance; the numbers must not need them.  K22 in numbers inverts the compliance
+    (K22 C22 = I to rounding times its condition number) and is the K Function's.
+    """
+    import importlib
+
+    from flexmodel import Model, load_model
+    from flexmodel.analysis import modal_coupling, sigma
+
+    model = load_model("single_link")
+    sub = model.subsystem("horizontal")
+    K_function = np.array(sub.K(sub.theta({}), model.pvec(None)))[1:, 1:]
+    fresh = Model(importlib.import_module("flexmodel.generated.single_link"), "shipped:single_link")
+
+    def refused():
+        raise AssertionError("built a Function with the symbolic inverse")
+
+    for name in ("K_horizontal", "Y_horizontal", "e0_horizontal"):
+        monkeypatch.setattr(fresh.module, name, refused)
+    h = fresh.subsystem("horizontal")
+    assert h.n_elastic == 12
+    h.modes({})
+    sigma(h, {})
+    modal_coupling(h, {})
+    blocks = h.linear_blocks({})
+    C = np.array(h.compliance(h.theta({}), fresh.pvec(None)))
+    # the residual of an inverse: rounding times the condition number (9e4 here)
+    np.testing.assert_allclose(
+        blocks["K22"] @ C, np.eye(12), atol=1e3 * 2.2e-16 * np.linalg.cond(C)
+    )
+    np.testing.assert_allclose(
+        blocks["K22"], K_function, rtol=1e-9, atol=1e-9 * np.abs(K_function).max()
+    )

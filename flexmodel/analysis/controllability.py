@@ -451,6 +451,9 @@ def relative_sv(C: np.ndarray, errors: bool = False):  # type: ignore[no-untyped
     out = np.empty((flat.shape[0], m))
     graded = np.zeros(flat.shape[0], dtype=bool)  # the square, column-pivoted route
     for i, Ci in enumerate(flat):
+        if not np.isfinite(Ci).all():  # overflowed powers: no value to compute
+            out[i] = np.nan
+            continue
         if k == m:
             sva, _, _, work, _, info = dgejsv(Ci, joba=0, jobu=3, jobv=3, jobr=0, jobp=0)
         else:
@@ -466,6 +469,7 @@ def relative_sv(C: np.ndarray, errors: bool = False):  # type: ignore[no-untyped
     c = 4.0 * np.sqrt(m * k) * np.finfo(float).eps
     with np.errstate(divide="ignore", invalid="ignore"):
         err = c * np.where(out > 0, out[:, :1] / out, np.inf)
+    err[~np.isfinite(out)] = np.inf
     need = graded & (err[:, -1] > _KAPPA_NEEDED)
     if need.any():
         X = flat[need]
@@ -535,14 +539,20 @@ def _krylov_numbers(
     omega_ref = np.sqrt(np.trace(SK, axis1=1, axis2=2) / m)
     C2 = np.empty((M.shape[0], m, m * nj))
     cur = P
-    for k in range(m):
-        C2[:, :, k * nj : (k + 1) * nj] = cur
-        cur = -(SK @ cur)
+    with np.errstate(over="ignore", invalid="ignore"):  # beyond ~30 modes the raw powers overflow
+        for k in range(m):
+            C2[:, :, k * nj : (k + 1) * nj] = cur
+            cur = -(SK @ cur)
     out = {"C2": C2, "omega_ref": omega_ref}
     if scaled:
-        # column block k divided by omega_ref^(2k)
-        power = np.repeat(np.arange(m) * 2.0, nj)
-        out["C2s"] = C2 / omega_ref[:, None, None] ** power[None, None, :]
+        # column block k divided by omega_ref^(2k): the powers of SK / omega_ref^2 (no overflow)
+        C2s = np.empty_like(C2)
+        SKs = SK / (omega_ref**2)[:, None, None]
+        cur = P
+        for k in range(m):
+            C2s[:, :, k * nj : (k + 1) * nj] = cur
+            cur = -(SKs @ cur)
+        out["C2s"] = C2s
     return out
 
 
@@ -566,7 +576,9 @@ def _sigma_numbers(
         out["ratio" + name + "_error"] = err[:, 0] + err[:, -1]
     out["omega_ref"] = kr["omega_ref"]
     n = M.shape[0]
-    with np.errstate(over="ignore"):  # det C2 overflows to +-inf for many modes, as in SX
+    with np.errstate(
+        over="ignore", invalid="ignore"
+    ):  # det C2 overflows (+-inf, NaN) for many modes
         out["det_C2"] = np.linalg.det(kr["C2"]) if sub.n_joints == 1 else np.full(n, np.nan)
     return out
 
@@ -611,8 +623,8 @@ def sigma(
     theta, p = sub.arguments(config, params)
     res: dict[str, np.ndarray | float] = {}
     if sub.n_elastic > 2:
-        M = np.array(sub.M(theta, p))[None]
-        K = np.array(sub.K(theta, p))[None]
+        mk = sub.linear_blocks(config, params)  # K from the compliance, in numbers
+        M, K = mk["M"][None], mk["K"][None]
         for key, arr in _sigma_numbers(sub, M, K).items():
             res[key] = arr[0] if key.startswith("sigma") else float(arr[0])
         return res
@@ -760,7 +772,7 @@ def modal_coupling(
     ParameterError
         If an angle or a parameter is invalid.
     """
-    mats = sub.matrices(config, params)
+    mats = sub.linear_blocks(config, params)
     phi = sub.modes(config, params).clamped_shapes
     r = (mats["M12"] @ phi).T  # (m, nj)
     M11inv = np.linalg.inv(mats["M11"])

@@ -153,7 +153,7 @@ def verify_point(
     # the time-scaled ratio: the raw one mixes powers of omega and sits at
     # round-off everywhere once a subsystem has more than two modes
     ratio = float(sigma(sub, theta, params)["ratio_scaled"])
-    mats = sub.matrices(theta, params)
+    mats = sub.linear_blocks(theta, params)
     scale = np.sqrt(np.abs(mats["M11"]).max() * np.abs(mats["M22"]).max())
     on_axis = bool(np.abs(mats["M12"]).max() <= AXIS_REL_TOL * scale)
     modes = sub.modes(theta, params)

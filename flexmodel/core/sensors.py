@@ -374,7 +374,7 @@ def sensor_rows(
     )
     nj_model = len(model.joints)
     e_cols = [i - nj_model for i in idx[sub.n_joints :]]
-    K22 = sub.matrices(config, params)["K22"]
+    K22 = sub.linear_blocks(config, params)["K22"]
     cq[sub.n_joints :] = W[row, e_cols] @ K22
     return cq, cv, ca_
 

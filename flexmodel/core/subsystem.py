@@ -38,6 +38,7 @@ import numpy as np
 import scipy.linalg
 
 from flexmodel.core.errors import ConfigurationError, NumericalError
+from flexmodel.core.linalg import spd_inverse
 from flexmodel.core.params import Parameters
 from flexmodel.core.validation import check_scalar
 
@@ -136,25 +137,50 @@ class Subsystem:
         self.configuration: tuple[str, ...] = info.configuration
         #: Names of the rows of ``Y`` (root bending moments).
         self.moment_names: tuple[str, ...] = info.moments
-        #: CasADi Functions (theta, p) -> matrix; theta is the full joint vector.
-        self.M: ca.Function = model.function(f"M_{sfx}")
-        self.K: ca.Function = model.function(f"K_{sfx}")
-        self.gravity: ca.Function = model.function(f"g_{sfx}")
-        self.e0: ca.Function = model.function(f"e0_{sfx}")
-        self.Y: ca.Function = model.function(f"Y_{sfx}")
-        #: ``(theta, p) -> C22 = K22^-1``, the flexibility of the elastic coordinates (None
-        #: for a module that has none): a polynomial in the angles, where ``K22`` holds the
-        #: inverse of it.
-        self.compliance: ca.Function | None = (
-            model.function(f"compliance_{sfx}")
-            if hasattr(model.module, f"compliance_{sfx}")
-            else None
-        )
+        self._suffix = sfx
         #: Constant input matrix ``L = [I; 0]``.
         self.L: ca.DM = getattr(model.module, f"L_{sfx}")()
 
     def __repr__(self) -> str:
         return f"Subsystem({self.model.name!r}, {self.name!r}, damping_ratio={self.damping_ratio})"
+
+    # -- the generated Functions, (theta, p) -> matrix, theta the full joint vector; each
+    # built on first use (a many-segment K holds the symbolic inverse of its compliance:
+    # seconds of CasADi construction that a command reading M and C only never pays)
+    @property
+    def M(self) -> ca.Function:
+        """``(theta, p) -> M``, the subsystem's mass matrix of Eq. (7) (SI units)."""
+        return self.model.function(f"M_{self._suffix}")
+
+    @property
+    def K(self) -> ca.Function:
+        """``(theta, p) -> K``, its stiffness matrix of Eq. (7), zero in the joints' rows and columns."""
+        return self.model.function(f"K_{self._suffix}")
+
+    @property
+    def gravity(self) -> ca.Function:
+        """``(theta, p) -> g``, its gravity terms at e = 0 (SI units)."""
+        return self.model.function(f"g_{self._suffix}")
+
+    @property
+    def e0(self) -> ca.Function:
+        """``(theta, p) -> e0 = -C_e g_e``, the static deflection under gravity, Eq. (3)."""
+        return self.model.function(f"e0_{self._suffix}")
+
+    @property
+    def Y(self) -> ca.Function:
+        """``(theta, p) -> Y``, the root bending moments (rows :attr:`moment_names`) per unit elastic coordinate."""
+        return self.model.function(f"Y_{self._suffix}")
+
+    @property
+    def compliance(self) -> ca.Function | None:
+        """``(theta, p) -> C22 = K22^-1``, the flexibility of the elastic coordinates.
+
+        None for a module that has none; a polynomial in the angles, where
+        ``K22`` holds the inverse of it.
+        """
+        name = f"compliance_{self._suffix}"
+        return self.model.function(name) if hasattr(self.model.module, name) else None
 
     @property
     def d(self) -> int:
@@ -205,6 +231,65 @@ class Subsystem:
         S = ca.inv(Ms)
         P = -S @ M12.T @ M11inv
         return {"M11": M11, "M12": M12, "M22": M22, "K22": K22, "S": S, "P": P}
+
+    def linear_blocks(
+        self, config: Config, params: Parameters | None = None
+    ) -> dict[str, np.ndarray]:
+        """Numeric M, K, L and the blocks of Eq. (7)-(8): the part of :meth:`matrices` modes need.
+
+        For more than two elastic coordinates K22 is the compliance inverted in
+        numbers (:func:`~flexmodel.core.linalg.spd_inverse`, as the batches do):
+        the SX of ``K`` holds its symbolic inverse, seconds of CasADi construction
+        for a many-segment link, and neither it nor ``Y`` and ``e0`` is built here.
+
+        Parameters
+        ----------
+        config : mapping or sequence
+            The configuration (as for :meth:`theta`) [rad].
+        params : Parameters, optional
+            The parameters (default: the model's defaults).
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``M``, ``K``, ``L`` and ``M11``, ``M12``, ``M22``, ``K22``, ``S``, ``P`` (as :meth:`matrices`).
+
+        Raises
+        ------
+        ConfigurationError
+            If the subsystem has no elastic coordinates, or the configuration is invalid.
+        ParameterError
+            If an angle or a parameter is invalid.
+        NumericalError
+            If a matrix is not finite at the configuration.
+        """
+        theta, p = self.arguments(config, params)
+        if self.n_elastic == 0:
+            raise ConfigurationError(
+                f"subsystem {self.name} of model {self.model.name} has no elastic coordinates"
+            )
+        nj = self.n_joints
+        Mn = np.array(self.M(theta, p))
+        compliance = self.compliance
+        if self.n_elastic > 2 and compliance is not None:
+            Kn = np.zeros_like(Mn)
+            Kn[nj:, nj:] = spd_inverse(np.array(compliance(theta, p)))
+        else:
+            Kn = np.array(self.K(theta, p))
+        if self.n_elastic > 2:
+            # in numbers: CasADi's inverse of a numeric matrix costs ~15 ms at 20 x 20
+            out = self._numeric_blocks(Mn, Kn)
+        else:
+            out = {k: np.array(v) for k, v in self.blocks(theta, p).items()}
+        out["M"], out["K"] = Mn, Kn
+        out["L"] = np.array(self.L)
+        bad = [k for k, v in out.items() if not np.all(np.isfinite(v))]
+        if bad:
+            raise NumericalError(
+                f"subsystem {self.name} of model {self.model.name}: {', '.join(bad)} not finite "
+                f"at this configuration (the parameters reach the ends of floating point)"
+            )
+        return out
 
     def _numeric_blocks(self, M: np.ndarray, K: np.ndarray) -> dict[str, np.ndarray]:
         """:meth:`blocks` of numeric ``M`` and ``K``, by LAPACK."""
@@ -345,25 +430,8 @@ class Subsystem:
         ParameterError
             If an angle or a parameter is invalid.
         """
-        if self.n_elastic == 0:
-            raise ConfigurationError(
-                f"subsystem {self.name} of model {self.model.name} has no elastic coordinates"
-            )
+        out = self.linear_blocks(config, params)
         theta, p = self.arguments(config, params)
-        Mn, Kn = np.array(self.M(theta, p)), np.array(self.K(theta, p))
-        if self.n_elastic > 2:
-            # in numbers: CasADi's inverse of a numeric matrix costs ~15 ms at 20 x 20
-            out = self._numeric_blocks(Mn, Kn)
-        else:
-            out = {k: np.array(v) for k, v in self.blocks(theta, p).items()}
-        out["M"], out["K"] = Mn, Kn
-        out["L"] = np.array(self.L)
-        bad = [k for k, v in out.items() if not np.all(np.isfinite(v))]
-        if bad:
-            raise NumericalError(
-                f"subsystem {self.name} of model {self.model.name}: {', '.join(bad)} not finite "
-                f"at this configuration (the parameters reach the ends of floating point)"
-            )
         m, nj = self.n_elastic, self.n_joints
         if m <= 2:
             A, B = self.state_space(theta, p)
@@ -407,7 +475,7 @@ class Subsystem:
         ndarray (m,)
             Amplitude per clamped mode, ascending in frequency [sqrt(kg) m].
         """
-        mats = self.matrices(config, params)
+        mats = self.linear_blocks(config, params)
         modes = self.modes(config, params)
         W = mats["M22"] @ modes.clamped_shapes
         eta, etad = e @ W, ed @ W
@@ -436,7 +504,7 @@ class Subsystem:
         ParameterError
             If an angle or a parameter is invalid.
         """
-        mats = self.matrices(config, params)
+        mats = self.linear_blocks(config, params)
         K22, M22 = mats["K22"], mats["M22"]
         # the Schur complement M22 - M21 M11^-1 M12 = S^-1, formed directly
         Ms = M22 - mats["M12"].T @ np.linalg.solve(mats["M11"], mats["M12"])

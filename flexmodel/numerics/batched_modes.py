@@ -16,6 +16,7 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
+from flexmodel.core.linalg import spd_inverse
 from flexmodel.core.model import Subsystem
 from flexmodel.numerics.batch import BatchedFunction, batched
 
@@ -64,29 +65,6 @@ def matrices_function(sub: Subsystem) -> BatchedFunction:
         tag = "MK"
     out = ca.densify(ca.vertcat(ca.vec(sub.M(theta, p)), ca.vec(second)))
     return batched(ca.Function(f"{tag}_{sub.model.name}_{sub.name}", [theta, p], [out]))
-
-
-def spd_inverse(C: np.ndarray) -> np.ndarray:
-    """Batched inverse of symmetric positive definite compliances, as the generated code forms it.
-
-    ``inv(C)`` symmetrised, one Newton-Schulz step ``X (2 I - C X)``,
-    symmetrised again (the generated modules' ``spd_inverse``, in numbers).
-
-    Parameters
-    ----------
-    C : ndarray (..., n, n)
-        Symmetric positive definite matrices (compliances [m/N]).
-
-    Returns
-    -------
-    ndarray (..., n, n)
-        Their inverses (stiffnesses [N/m]), symmetric.
-    """
-    X = np.linalg.inv(C)
-    X = 0.5 * (X + np.swapaxes(X, -1, -2))
-    eye = np.eye(C.shape[-1])
-    X = X @ (2 * eye - C @ X)
-    return 0.5 * (X + np.swapaxes(X, -1, -2))
 
 
 def batch_matrices(
