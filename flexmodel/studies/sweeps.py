@@ -371,7 +371,11 @@ def _evaluate_chunk(
         }
         sv = sigma_map(sub, G2, G3, par, plane=plane)
         with np.errstate(invalid="ignore", divide="ignore"):
-            ratio = float(np.nanmin(np.where(sv[..., 0] > 0, sv[..., -1] / sv[..., 0], np.nan)))
+            ratios = np.where(sv[..., 0] > 0, sv[..., -1] / sv[..., 0], np.nan)
+        # NaN where B = 0 (left out), or where the map's sigma_min has no digit (many modes:
+        # then the smallest ratio is not known, and is NaN too)
+        unresolved = bool(np.any((sv[..., 0] > 0) & np.isnan(sv[..., -1])))
+        ratio = math.nan if unresolved else float(np.nanmin(ratios))
         per_at = []
         for a_deg, b_deg in at:
             a, b = math.radians(a_deg), math.radians(b_deg)
