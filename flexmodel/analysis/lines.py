@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -68,6 +69,18 @@ class Line:
     #: None for a line traced to its end (closed, or as far as ``max_points``); else why and
     #: where the continuation stopped (the line is then the part traced from its seed both ways).
     failure: str | None = field(default=None, compare=False)
+
+    @cached_property
+    def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The polyline's steps ``(da, db)`` and their squared lengths (1 where zero) [rad, rad^2].
+
+        Computed once (a line is not changed after it is traced): the distance of a
+        point to the line (:func:`nearest_segment`) is asked at every control period
+        of a scheduled run.
+        """
+        sa, sb = np.diff(self.a), np.diff(self.b)
+        L2 = sa**2 + sb**2
+        return sa, sb, np.where(L2 > 0, L2, 1)
 
     def pieces(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """The polyline wrapped to (-pi, pi]^2, split where it crosses a seam.
@@ -165,10 +178,9 @@ def nearest_segment(
             continue
         da = np.asarray(wrap(ln.a - a))
         db = np.asarray(wrap(ln.b - b))
-        sa, sb = np.diff(ln.a), np.diff(ln.b)
+        sa, sb, L2 = ln.segments
         a0, b0 = da[:-1], db[:-1]
-        L2 = sa**2 + sb**2
-        t = np.clip(-(a0 * sa + b0 * sb) / np.where(L2 > 0, L2, 1), 0, 1)
+        t = np.clip(-(a0 * sa + b0 * sb) / L2, 0, 1)
         d = np.hypot(a0 + t * sa, b0 + t * sb)
         k = int(np.argmin(d))
         if d[k] < best[0]:

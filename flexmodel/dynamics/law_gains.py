@@ -54,6 +54,8 @@ class Gains:
         Grid nodes where no gain stabilises the plant [rad].
     _held : ndarray, optional
         Internal: the last scheduled gain outside the freezing band.
+    _built : dict, optional
+        Internal: the interpolants joined in one Function, built on first use.
     """
 
     sub: Subsystem
@@ -65,6 +67,18 @@ class Gains:
     freeze_rad: float = 0.0
     grid_not_stabilizable: list[tuple[float, float]] = field(default_factory=list)
     _held: np.ndarray | None = None
+    _built: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    def _shape(self) -> tuple[int, int]:
+        return len(self.interpolants), len(self.interpolants[0])
+
+    def _table(self) -> ca.Function:
+        """Every entry's interpolant in one Function of (a, b): one call per control period."""
+        if "table" not in self._built:
+            x = ca.MX.sym("ab", 2)
+            cols = [row[c](x) for c in range(self._shape()[1]) for row in self.interpolants]
+            self._built["table"] = ca.Function("K_table", [x], [ca.vertcat(*cols)])
+        return self._built["table"]
 
     def gain(self, theta: np.ndarray) -> tuple[np.ndarray, str]:
         """The gain at the joint vector ``theta``.
@@ -88,7 +102,7 @@ class Gains:
         near = bool(self.lines) and distance_to_lines(self.lines, a, b) < self.freeze_rad
         if near and self._held is not None:
             return self._held, "frozen"
-        K = np.array([[float(f([wrap(a), wrap(b)])) for f in row] for row in self.interpolants])
+        K = np.array(self._table()(np.array([wrap(a), wrap(b)]))).reshape(self._shape(), order="F")
         if not near:
             self._held = K
         return K, "scheduled"
