@@ -147,53 +147,14 @@ def test_flebot2_ratio_is_printed_with_its_bound():
     assert r.lower <= r.ratio <= r.upper
 
 
-_BOOM = """
-name = "boom9"
-title = "slewing luffing crane, boom of 9 segments (test)"
-gravity = 9.80665
-
-[parameters]
-L1 = { value = 10.0, unit = "m", doc = "boom length" }
-EI1 = { value = 2.0e6, unit = "N m^2", doc = "boom bending stiffness" }
-GJ1 = { value = 1.5e6, unit = "N m^2", doc = "boom torsional stiffness" }
-rho1 = { value = 20.0, unit = "kg/m", doc = "boom mass per length" }
-m_j = { value = 80.0, unit = "kg", doc = "mass at the boom tip" }
-I1 = { value = 500.0, unit = "kg m^2", doc = "slew inertia" }
-I2 = { value = 400.0, unit = "kg m^2", doc = "luff inertia" }
-Lambda1 = { value = 5000.0, unit = "N m s/rad", doc = "slew servo gain" }
-
-[[chain]]
-joint = "slew"
-axis = "z"
-inertia = "I1"
-servo_gain = "Lambda1"
-
-[[chain]]
-joint = "luff"
-axis = "y"
-inertia = "I2"
-
-[[chain]]
-link = "boom"
-length = "L1"
-EI = "EI1"
-GJ = "GJ1"
-mass_per_length = "rho1"
-tip_mass = "m_j"
-segments = 9
-"""
-
-
-def test_map_of_many_modes_is_the_numbers_with_the_unresolved_left_out(tmp_path):
+def test_map_of_many_modes_is_the_numbers_with_the_unresolved_left_out():
     """Beyond SX_SVD_MODES a sigma map is relative_sv's values, NaN where they have no digit.
 
     A plumbing test (the map against sigma_grid); the values' accuracy is the tests above.
     """
     from flexmodel.analysis import maps, sigma_grid
 
-    desc = tmp_path / "boom9.toml"
-    desc.write_text(_BOOM)
-    model = flexmodel.load_model(desc)
+    model = flexmodel.load_model(ROOT / "tests" / "data" / "boom9.toml")
     sub = max((model.subsystem(n) for n in model.subsystem_names), key=lambda s: s.n_elastic)
     assert sub.n_elastic > maps.SX_SVD_MODES and len(sub.configuration) == 1
     t = np.linspace(0.2, 1.2, 5)
