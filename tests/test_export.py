@@ -298,3 +298,16 @@ def test_subsystem_without_elastic_coordinates(
         g = ca.Function.load(str(out / f"{item.name}.casadi"))
         args = random_inputs(model, item.function, rng)
         assert_same(evaluate(item.function, args), evaluate(g, args), 1e-14, item.name)
+
+
+def test_export_notes_the_sigma_of_many_modes():
+    """Plumbing: beyond SX_SVD_MODES the exported sigma comes with a note on its sweeps."""
+    from flexmodel.analysis.maps import SX_SVD_MODES
+    from flexmodel.face.export import exported_functions
+
+    model = flexmodel.load_model("single_link")
+    assert model.subsystem("horizontal").n_elastic > SX_SVD_MODES
+    _, notes = exported_functions(model)
+    assert any("sigma_horizontal" in n and "not to be read" in n for n in notes)
+    _, notes = exported_functions(flexmodel.load_model("flebot2"))
+    assert notes == []

@@ -54,7 +54,12 @@ from typing import Any
 
 import casadi as ca
 
-from flexmodel.analysis.controllability import controllability_matrix, sigma_function
+from flexmodel.analysis.controllability import (
+    JACOBI_SWEEPS,
+    controllability_matrix,
+    sigma_function,
+)
+from flexmodel.analysis.maps import SX_SVD_MODES
 from flexmodel.control.plant import plant_function
 from flexmodel.core.errors import ConfigurationError
 from flexmodel.core.model import Model
@@ -183,6 +188,13 @@ def exported_functions(model: Model) -> tuple[list[ExportedFunction], list[str]]
                 "(no vibration to control)"
             )
         else:
+            if sub.n_elastic > SX_SVD_MODES:
+                notes.append(
+                    f"sigma_{s}: its SX SVD runs a fixed {JACOBI_SWEEPS} sweeps, which converge "
+                    f"C2 up to about {SX_SVD_MODES} modes; with {sub.n_elastic} its small values "
+                    "are not to be read (in numbers: flexmodel.analysis.relative_sv, with error "
+                    "bounds)"
+                )
             out.append(
                 ExportedFunction(
                     sigma_function(sub),
