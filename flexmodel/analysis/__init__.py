@@ -7,83 +7,92 @@ batched map shares), exact sensitivities of lines and frequencies.
 May import: `flexmodel.numerics`, `flexmodel.core`.
 """
 
-from flexmodel.analysis.controllability import (
-    JACOBI_MAX_SWEEPS,
-    controllability_matrix,
-    jacobi_sv,
-    krylov_matrix,
-    modal_coupling,
-    relative_sv,
-    resolved,
-    sigma,
-    sigma_function,
-    sigma_grid,
-)
-from flexmodel.analysis.lines import (
-    Line,
-    distance_to_lines,
-    exact_nearest,
-    foot_point,
-    lines_json,
-    nearest_point,
-    nearest_segment,
-)
-from flexmodel.analysis.maps import plane_configurations, save_map
-from flexmodel.analysis.observability import (
-    OBSERVABLE_TOL,
-    ModalObservability,
-    ObservabilitySystem,
-    UnobservablePoint,
-    modal_observability,
-    observability_matrix,
-    observe,
-    servo_plant,
-    unobservable_lines,
-    unobservable_points,
-    unobservable_set_points,
-)
-from flexmodel.analysis.sensitivity import frequency_sensitivities, line_sensitivity
-from flexmodel.analysis.singular_cuts import (
-    AXIS_REL_TOL,
-    FREQ_TOL,
-    RATIO_TOL,
-    SingularPoint,
-    VerificationError,
-    roots_on_cut,
-    singular_points,
-    verify_point,
-)
-from flexmodel.analysis.singular_summaries import (
-    RatioMinimum,
-    controllability_number,
-    min_ratio,
-    min_ratio_bounds,
-    root_sensitivity,
-)
-from flexmodel.analysis.singular_system import (
-    DEFAULT_MODES,
-    LabelledSystem,
-    eigen_residual,
-    labelled_system,
-    select_modes,
-    singular_plane,
-)
-from flexmodel.analysis.singular_trace import (
-    clear_cache,
-    singular_lines,
-    trace_line,
-)
-from flexmodel.analysis.workspace import (
-    Crossing,
-    SubspaceMap,
-    branches,
-    cartesian_lines,
-    crossings,
-    inverse_kinematics,
-    path_crossings,
-    subspace_map,
-    tip_position,
-)
+from typing import TYPE_CHECKING
+
+# The re-exports: imported from their module on first use (flexmodel.core.lazy),
+# so that importing the layer (or one name of it) loads only what is used.
+if TYPE_CHECKING:
+    from flexmodel.analysis.controllability import (
+        JACOBI_MAX_SWEEPS,
+        controllability_matrix,
+        jacobi_sv,
+        krylov_matrix,
+        modal_coupling,
+        relative_sv,
+        resolved,
+        sigma,
+        sigma_function,
+        sigma_grid,
+    )
+    from flexmodel.analysis.lines import (
+        Line,
+        distance_to_lines,
+        exact_nearest,
+        foot_point,
+        lines_json,
+        nearest_point,
+        nearest_segment,
+    )
+    from flexmodel.analysis.maps import plane_configurations, save_map
+    from flexmodel.analysis.observability import (
+        OBSERVABLE_TOL,
+        ModalObservability,
+        ObservabilitySystem,
+        UnobservablePoint,
+        modal_observability,
+        observability_matrix,
+        observe,
+        servo_plant,
+        unobservable_lines,
+        unobservable_points,
+        unobservable_set_points,
+    )
+    from flexmodel.analysis.sensitivity import frequency_sensitivities, line_sensitivity
+    from flexmodel.analysis.singular_cuts import (
+        AXIS_REL_TOL,
+        FREQ_TOL,
+        RATIO_TOL,
+        SingularPoint,
+        VerificationError,
+        roots_on_cut,
+        singular_points,
+        verify_point,
+    )
+    from flexmodel.analysis.singular_summaries import (
+        RatioMinimum,
+        controllability_number,
+        min_ratio,
+        min_ratio_bounds,
+        root_sensitivity,
+    )
+    from flexmodel.analysis.singular_system import (
+        DEFAULT_MODES,
+        LabelledSystem,
+        eigen_residual,
+        labelled_system,
+        select_modes,
+        singular_plane,
+    )
+    from flexmodel.analysis.singular_trace import (
+        clear_cache,
+        singular_lines,
+        trace_line,
+    )
+    from flexmodel.analysis.workspace import (
+        Crossing,
+        SubspaceMap,
+        branches,
+        cartesian_lines,
+        crossings,
+        inverse_kinematics,
+        path_crossings,
+        subspace_map,
+        tip_position,
+    )
+else:
+    from flexmodel.core.lazy import lazy_exports
+
+    __getattr__, __dir__ = lazy_exports(__name__, __file__)
 
 __all__ = [
     "OBSERVABLE_TOL",

@@ -10,8 +10,10 @@ A model whose configuration has more than two angles takes a 2-D slice with
 message on stderr; a numerical failure with status 3.
 
 The parser is built for one model (its joints and parameters are options), so
-:func:`main` loads the model before it parses.  One module per command group
-adds its commands' options next to their handlers (``register``):
+:func:`main` loads the model before it parses; and for the one command given
+(its group module is imported then, so a command loads only the library it
+uses; ``flexmodel --help`` builds every command's).  One module per command
+group adds its commands' options next to their handlers (``register``):
 
 * :mod:`~flexmodel.face.cli.info` -- ``models``, ``modes``, ``derive``;
 * :mod:`~flexmodel.face.cli.singular` -- ``singular``, ``lines``, ``subspace``, ``crossings``;
@@ -34,35 +36,18 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import sys
 import warnings
 from collections.abc import Sequence
 from types import ModuleType
 
-from flexmodel.core.errors import FlexmodelError, NumericalError
+from flexmodel.core.errors import ConfigurationError, FlexmodelError, NumericalError
 from flexmodel.core.loading import load_model, shipped_models
 from flexmodel.core.model import Model
-from flexmodel.face.cli import (
-    common,
-    explore,
-    identify,
-    info,
-    loop,
-    messages,
-    observe,
-    outputs,
-    shaper,
-    simulate,
-    singular,
-    studies,
-    vsmfc,
-)
+from flexmodel.face.cli import common, messages
 
 __all__ = ["main", "build_parser", "COMMANDS", "MODEL_FREE"]
-
-_GROUPS: tuple[ModuleType, ...] = (
-    info, singular, loop, shaper, simulate, vsmfc, studies, outputs, observe, identify, explore,
-)  # fmt: skip
 
 #: The commands, in the order of ``flexmodel --help`` and of argparse's
 #: "invalid choice" message.
@@ -76,21 +61,49 @@ COMMANDS = (
 #: The commands that need no model (``main`` loads none for them).
 MODEL_FREE = ("models", "derive", "shaper")
 
+#: The group module (``flexmodel.face.cli.<group>``) of each command: imported only when
+#: the parser of one of its commands is built, so a command loads the library it uses only.
+_GROUP = {
+    "models": "info", "modes": "info", "derive": "info",
+    "singular": "singular", "lines": "singular", "subspace": "singular", "crossings": "singular",
+    "poles": "loop", "step": "loop", "sensitivity": "loop",
+    "shaper": "shaper", "simulate": "simulate", "vsmfc": "vsmfc",
+    "sweep": "studies", "design": "studies",
+    "reproduce": "outputs", "figures": "outputs", "export": "outputs", "bench": "outputs",
+    "observe": "observe", "identify": "identify", "explore": "explore",
+}  # fmt: skip
 
-def build_parser(model: Model | None = None) -> argparse.ArgumentParser:
-    """The parser of every command, with ``model``'s joints and parameters as options.
+
+def _group(command: str) -> ModuleType:
+    """The group module of ``command``, imported on first use."""
+    return importlib.import_module(f"flexmodel.face.cli.{_GROUP[command]}")
+
+
+def build_parser(model: Model | None = None, command: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every command (or of one), with ``model``'s joints and parameters as options.
 
     Parameters
     ----------
     model : Model, optional
         The model whose joints (``--theta2 DEG``), subsystems and parameter
         names the options are; default ``flebot2``.
+    command : str, optional
+        Only this command (one of :data:`COMMANDS`): only its group module is
+        imported, and the parser knows no other command (what :func:`main`
+        builds once it knows the command).  Default: every command.
 
     Returns
     -------
     argparse.ArgumentParser
         Its parsed arguments carry ``func(args, model) -> exit status``.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``command`` is not a command.
     """
+    if command is not None and command not in COMMANDS:
+        raise ConfigurationError(f"command must be one of {', '.join(COMMANDS)}, got {command!r}")
     model = load_model(common.DEFAULT_MODEL) if model is None else model
     parser = common.Parser(
         prog="flexmodel",
@@ -103,10 +116,11 @@ def build_parser(model: Model | None = None) -> argparse.ArgumentParser:
 
     parser.add_argument("--version", action="version", version=f"flexmodel {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=common.Parser)
-    group = {name: g for g in _GROUPS for name in g.COMMANDS}
-    assert sorted(group) == sorted(COMMANDS), "every command is in one group"
-    for name in COMMANDS:
-        group[name].register(sub, model, name)
+    assert sorted(_GROUP) == sorted(COMMANDS), "every command is in one group"
+    for name in COMMANDS if command is None else (command,):
+        group = _group(name)
+        assert name in group.COMMANDS, f"{name} is a command of {group.__name__}"
+        group.register(sub, model, name)
         if name not in MODEL_FREE:
             sub.choices[name].epilog = (
                 f"The joint and parameter options above are those of model {model.name} "
@@ -138,15 +152,18 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         print(f"flexmodel {__version__}")
         return 0
+    # The parser of that command only, when it is known and no top-level option comes before
+    # it (``--help``, or an abbreviation of it: the list of every command); else every one.
+    only = command if command in COMMANDS and raw.index(command) == 0 else None
     try:
         name = common.model_argument(raw)
         if name is None and command == "vsmfc":
-            name = vsmfc.default_model()
+            name = _group("vsmfc").default_model()
         model = None if command in MODEL_FREE else load_model(name or common.DEFAULT_MODEL)
     except FlexmodelError as exc:
         print(f"flexmodel {command or ''}: error: {exc}".replace("  ", " "), file=sys.stderr)
         return 2
-    parser = build_parser(model)
+    parser = build_parser(model, only)
     args = parser.parse_args(common.join_values(raw, model.joints if model else ()))
     seen: set[str] = set()
 

@@ -28,9 +28,8 @@ import os
 import tempfile
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import Any, NoReturn, overload
+from typing import TYPE_CHECKING, Any, NoReturn, overload
 
-from flexmodel.control.weights import BRYSON_UNITS, Weights, default_weights
 from flexmodel.core.errors import ConfigurationError
 from flexmodel.core.loading import shipped_models
 from flexmodel.core.model import Model, Subsystem
@@ -39,6 +38,9 @@ from flexmodel.core.plane import Plane
 from flexmodel.core.util import jsonable
 from flexmodel.core.validation import check_angle
 from flexmodel.face import paper
+
+if TYPE_CHECKING:
+    from flexmodel.control.weights import Weights
 
 __all__ = [
     "DEFAULT_MODEL",
@@ -121,6 +123,9 @@ def add_common(
 
 def add_bryson(p: argparse.ArgumentParser) -> None:
     """``--bryson KEY=VALUE`` (repeatable): a scale of the LQ weights' Bryson rule."""
+    # the control layer: imported by the commands with --bryson only
+    from flexmodel.control.weights import BRYSON_UNITS
+
     p.add_argument(
         "--bryson",
         action="append",
@@ -133,6 +138,8 @@ def add_bryson(p: argparse.ArgumentParser) -> None:
 
 def weights(args: argparse.Namespace, sub: Subsystem, params: Parameters) -> Weights | None:
     """The LQ weights of ``--bryson`` (None without it: the library's default)."""
+    from flexmodel.control.weights import default_weights  # as in add_bryson
+
     given = assignments(getattr(args, "bryson", None), "--bryson")
     return default_weights(sub, params, given) if given else None
 
