@@ -71,65 +71,74 @@ Units: times [s], frequencies [rad/s], ``zeta``, ``Vtol`` and amplitudes [-].
 May import: `flexmodel.core` -- the layer imports nothing else of flexmodel.
 """
 
-from flexmodel.shaping.closed_form import (
-    chebyshev_ei,
-    chebyshev_parts,
-    ei_closed_form,
-    ei_type,
-    zv,
-    zvd,
-    zvdd,
-)
-from flexmodel.shaping.designs import (
-    DEFAULT_SI_WIDTH,
-    SHAPER_TYPES,
-    check_shaper_type,
-    design_shaper,
-    shaper_report,
-)
-from flexmodel.shaping.extra_insensitive import (
-    ei,
-    ei_frequencies,
-    ei_numerical,
-)
-from flexmodel.shaping.frequency_sampling import (
-    si_final_check,
-    si_optimise,
-)
-from flexmodel.shaping.multimode import (
-    MultiModeSI,
-    si_multimode,
-)
-from flexmodel.shaping.quantities import (
-    DEFAULT_VTOL,
-    MAX_HUMPS,
-    check_band,
-    check_humps,
-    check_omega,
-    check_ts,
-    check_vtol,
-    check_zeta,
-)
-from flexmodel.shaping.residual import (
-    HUMP_RTOL,
-    impulse_vibration,
-    insensitivity,
-    insensitivity_band,
-    residual_vibration,
-    residual_vibration_slope,
-)
-from flexmodel.shaping.shaper import (
-    MAX_CONVOLVED_IMPULSES,
-    Shaper,
-    convolve,
-    discrete_vibration,
-    discretize,
-    make_shaper,
-)
-from flexmodel.shaping.specified_insensitivity import (
-    si,
-    si_tradeoff,
-)
+from typing import TYPE_CHECKING
+
+# The re-exports: imported from their module on first use (flexmodel.core.lazy),
+# so that importing the layer (or one name of it) loads only what is used.
+if TYPE_CHECKING:
+    from flexmodel.shaping.closed_form import (
+        chebyshev_ei,
+        chebyshev_parts,
+        ei_closed_form,
+        ei_type,
+        zv,
+        zvd,
+        zvdd,
+    )
+    from flexmodel.shaping.designs import (
+        DEFAULT_SI_WIDTH,
+        SHAPER_TYPES,
+        check_shaper_type,
+        design_shaper,
+        shaper_report,
+    )
+    from flexmodel.shaping.extra_insensitive import (
+        ei,
+        ei_frequencies,
+        ei_numerical,
+    )
+    from flexmodel.shaping.frequency_sampling import (
+        si_final_check,
+        si_optimise,
+    )
+    from flexmodel.shaping.multimode import (
+        MultiModeSI,
+        si_multimode,
+    )
+    from flexmodel.shaping.quantities import (
+        DEFAULT_VTOL,
+        MAX_HUMPS,
+        check_band,
+        check_humps,
+        check_omega,
+        check_ts,
+        check_vtol,
+        check_zeta,
+    )
+    from flexmodel.shaping.residual import (
+        HUMP_RTOL,
+        impulse_vibration,
+        insensitivity,
+        insensitivity_band,
+        residual_vibration,
+        residual_vibration_slope,
+    )
+    from flexmodel.shaping.shaper import (
+        MAX_CONVOLVED_IMPULSES,
+        Shaper,
+        convolve,
+        discrete_vibration,
+        discretize,
+        make_shaper,
+    )
+    from flexmodel.shaping.specified_insensitivity import (
+        si,
+        si_tradeoff,
+    )
+else:
+    from flexmodel.core.lazy import lazy_exports
+
+    __getattr__, __dir__ = lazy_exports(__name__, __file__)
 
 __all__ = [
     "check_shaper_type",

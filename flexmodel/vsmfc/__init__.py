@@ -148,97 +148,106 @@ References
   Automatic Control 23(4), 673-679 (control and observation spillover).
 """
 
-from flexmodel.vsmfc.analysis import (
-    ErzbergerResult,
-    MatchedBound,
-    closed_loop_growth,
-    critical_damping,
-    erzberger,
-    matched_bound,
-    matching_residual,
-    model_following_error,
-    parameter_matching,
-    reaching_time_bound,
-)
-from flexmodel.vsmfc.designs import (
-    BANDWIDTH_FRACTION,
-    DEFAULT_SWITCHING_GAIN,
-    LAMBDA_FRACTION,
-    LQR_BRYSON,
-    MAX_POLE_DT,
-    SAMPLING_FRACTION,
-    LQRDesign,
-    VSMFCDesign,
-    default_boundary_layer,
-    design_lqr,
-    design_vsmfc,
-)
-from flexmodel.vsmfc.observer import (
-    HUB_SD,
-    MOMENT_SD,
-    OBSERVER_TORQUE_PSD,
-    Observer,
-    ObserverRun,
-    design_observer,
-    observer_comparison,
-    sensor_matrix,
-    simulate_observed,
-)
-from flexmodel.vsmfc.performance import (
-    SETTLE_BAND,
-    TV_WINDOW,
-    Metrics,
-    metrics,
-)
-from flexmodel.vsmfc.plant import (
-    DEFAULT_MODES,
-    LinkPlant,
-    ReducedModel,
-    link_plant,
-    reduce,
-)
-from flexmodel.vsmfc.reference import (
-    DEFAULT_WN,
-    DEFAULT_ZETA,
-    FLEX_REFERENCE_ZETA,
-    ReferenceModel,
-    reference_model,
-    second_order_step,
-)
-from flexmodel.vsmfc.sampled import (
-    DEFAULT_DT,
-    Growth,
-    hold_coefficients,
-    sampled_growth,
-)
-from flexmodel.vsmfc.simulation import (
-    CLI_DURATION,
-    DEFAULT_DURATION,
-    DEFAULT_STEP_DEG,
-    Simulation,
-    open_loop,
-    simulate_vsmfc,
-)
-from flexmodel.vsmfc.study import (
-    PAYLOAD_FACTORS,
-    SCENARIOS,
-    STIFFNESS_FACTORS,
-    STUDY_DAMPINGS,
-    Scenario,
-    scenario,
-    vsmfc_run,
-    vsmfc_study,
-    vsmfc_summary_text,
-)
-from flexmodel.vsmfc.surface import (
-    RIGID_POLE_CAP,
-    RIGID_POLE_FACTOR,
-    SLIDING_ZETA,
-    SlidingSurface,
-    default_sliding_poles,
-    sliding_poles,
-    sliding_surface,
-)
+from typing import TYPE_CHECKING
+
+# The re-exports: imported from their module on first use (flexmodel.core.lazy),
+# so that importing the layer (or one name of it) loads only what is used.
+if TYPE_CHECKING:
+    from flexmodel.vsmfc.analysis import (
+        ErzbergerResult,
+        MatchedBound,
+        closed_loop_growth,
+        critical_damping,
+        erzberger,
+        matched_bound,
+        matching_residual,
+        model_following_error,
+        parameter_matching,
+        reaching_time_bound,
+    )
+    from flexmodel.vsmfc.designs import (
+        BANDWIDTH_FRACTION,
+        DEFAULT_SWITCHING_GAIN,
+        LAMBDA_FRACTION,
+        LQR_BRYSON,
+        MAX_POLE_DT,
+        SAMPLING_FRACTION,
+        LQRDesign,
+        VSMFCDesign,
+        default_boundary_layer,
+        design_lqr,
+        design_vsmfc,
+    )
+    from flexmodel.vsmfc.observer import (
+        HUB_SD,
+        MOMENT_SD,
+        OBSERVER_TORQUE_PSD,
+        Observer,
+        ObserverRun,
+        design_observer,
+        observer_comparison,
+        sensor_matrix,
+        simulate_observed,
+    )
+    from flexmodel.vsmfc.performance import (
+        SETTLE_BAND,
+        TV_WINDOW,
+        Metrics,
+        metrics,
+    )
+    from flexmodel.vsmfc.plant import (
+        DEFAULT_MODES,
+        LinkPlant,
+        ReducedModel,
+        link_plant,
+        reduce,
+    )
+    from flexmodel.vsmfc.reference import (
+        DEFAULT_WN,
+        DEFAULT_ZETA,
+        FLEX_REFERENCE_ZETA,
+        ReferenceModel,
+        reference_model,
+        second_order_step,
+    )
+    from flexmodel.vsmfc.sampled import (
+        DEFAULT_DT,
+        Growth,
+        hold_coefficients,
+        sampled_growth,
+    )
+    from flexmodel.vsmfc.simulation import (
+        CLI_DURATION,
+        DEFAULT_DURATION,
+        DEFAULT_STEP_DEG,
+        Simulation,
+        open_loop,
+        simulate_vsmfc,
+    )
+    from flexmodel.vsmfc.study import (
+        PAYLOAD_FACTORS,
+        SCENARIOS,
+        STIFFNESS_FACTORS,
+        STUDY_DAMPINGS,
+        Scenario,
+        scenario,
+        vsmfc_run,
+        vsmfc_study,
+        vsmfc_summary_text,
+    )
+    from flexmodel.vsmfc.surface import (
+        RIGID_POLE_CAP,
+        RIGID_POLE_FACTOR,
+        SLIDING_ZETA,
+        SlidingSurface,
+        default_sliding_poles,
+        sliding_poles,
+        sliding_surface,
+    )
+else:
+    from flexmodel.core.lazy import lazy_exports
+
+    __getattr__, __dir__ = lazy_exports(__name__, __file__)
 
 __all__ = [
     "DEFAULT_MODES",
