@@ -12,9 +12,7 @@ stops.  The lines are cached per model, plane, parameters and options
 from __future__ import annotations
 
 import math
-import multiprocessing
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 
@@ -166,6 +164,10 @@ def _singular_lines(
         names = (plane.vary[0], plane.vary[1])
         traced: dict[int, list[tuple[np.ndarray, bool, str | None]]] = {}
         if workers > 1 and len(modes) > 1:
+            # the process pool's modules, imported only where modes are traced in parallel
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+
             ref = sub.model.reference
             ctx = multiprocessing.get_context("spawn")  # no fork of CasADi's or OpenMP's threads
             with ProcessPoolExecutor(min(workers, len(modes)), mp_context=ctx) as pool:

@@ -13,8 +13,6 @@ import time
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-from tqdm import tqdm
-
 __all__ = ["Progress"]
 
 T = TypeVar("T")
@@ -61,6 +59,8 @@ class Progress:
 
     def _ensure_bar(self) -> Any:
         if self._bar is None and self.enabled:
+            from tqdm import tqdm  # imported with the first bar: most runs show none
+
             self._bar = tqdm(
                 total=self.total, desc=self.desc, unit=self.unit, file=sys.stderr,
                 dynamic_ncols=True, leave=True, delay=self.delay,
@@ -122,6 +122,8 @@ class Progress:
             The note.
         """
         if self.enabled:
+            from tqdm import tqdm  # as in _ensure_bar
+
             tqdm.write(f"{self.desc}: {msg}", file=sys.stderr)
 
     def close(self) -> None:

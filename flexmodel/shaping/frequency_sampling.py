@@ -18,7 +18,6 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from flexmodel.core.errors import NumericalError
 from flexmodel.shaping.quantities import DEFAULT_VTOL
@@ -108,6 +107,8 @@ def _band_maxima(
     The dense grid (ten times the constraint grid) brackets them; each is refined by a
     bounded maximisation, so a hump between two grid points is not missed.
     """
+    from scipy.optimize import minimize_scalar  # ~0.3 s to import: only where it is used
+
     wg = np.linspace(lo, hi, 10 * (_grid_size(lo, hi, float(t[-1])) - 1) + 1)
     vg = impulse_vibration(t, a, wg, z)
     dur = max(float(t[-1]), 1e-300)

@@ -21,7 +21,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import brentq, minimize_scalar
 
 from flexmodel.core.errors import NumericalError, ParameterError
 from flexmodel.core.validation import check_array
@@ -157,6 +156,9 @@ def _band_edge(
     times: np.ndarray, amps: np.ndarray, z: float, vt: float, w0: float, direction: int
 ) -> float:
     """Edge of the band ``V <= vt`` from ``w0`` in ``direction`` (+1 up, -1 down) [rad/s]."""
+    # scipy.optimize costs ~0.3 s to import: only where a band edge is computed
+    from scipy.optimize import brentq, minimize_scalar
+
     thr = vt * (1.0 + HUMP_RTOL)
     dur = max(float(times[-1]), math.pi / w0)
     dw = min(1e-3 * w0, 2.0 * math.pi / (dur * 400.0))
