@@ -77,6 +77,12 @@ def lazy_exports(
         The module-level ``__getattr__(name)`` (imports the name's module and
         caches the value in the package; a submodule's name imports the
         submodule) and ``__dir__()``.
+
+    Raises
+    ------
+    AttributeError
+        From the returned ``__getattr__``, for a name that is neither
+        re-exported nor a submodule of the package.
     """
     exports = static_exports(init_file)
 
