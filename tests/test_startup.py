@@ -112,3 +112,15 @@ def test_one_command_parser_is_the_full_parsers_plumbing() -> None:
         assert one_sub.choices[name].format_help() == sub.choices[name].format_help(), name
     with pytest.raises(ConfigurationError, match="command must be one of"):
         build_parser(model, "nonsense")
+
+
+def test_every_command_is_in_the_group_that_defines_it_plumbing() -> None:
+    from flexmodel.face import cli
+
+    defined = {
+        name: group
+        for group in GROUPS
+        for name in importlib.import_module(f"flexmodel.face.cli.{group}").COMMANDS
+    }
+    assert defined == cli._GROUP
+    assert sorted(defined) == sorted(COMMANDS)
