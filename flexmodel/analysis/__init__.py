@@ -21,6 +21,7 @@ if TYPE_CHECKING:
         relative_sv,
         resolved,
         sigma,
+        sigma_configurations,
         sigma_function,
         sigma_grid,
     )
@@ -111,6 +112,7 @@ __all__ = [
     "sigma_function",
     "sigma",
     "sigma_grid",
+    "sigma_configurations",
     "modal_coupling",
     "jacobi_sv",
     "relative_sv",
