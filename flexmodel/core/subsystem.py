@@ -35,7 +35,6 @@ from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
-import scipy.linalg
 
 from flexmodel.core.errors import ConfigurationError, NumericalError
 from flexmodel.core.linalg import spd_inverse
@@ -441,6 +440,8 @@ class Subsystem:
             M22, S = out["M22"], out["S"]
             D22 = np.zeros((m, m))
             if self.damping_ratio > 0:
+                import scipy.linalg  # (a function-level import: `import flexmodel` without SciPy)
+
                 lam, phi = scipy.linalg.eigh(out["K22"], M22)
                 D22 = M22 @ phi @ np.diag(2 * self.damping_ratio * np.sqrt(lam)) @ phi.T @ M22
             out["A"] = np.block([[-S @ D22, -S @ out["K22"]], [np.eye(m), np.zeros((m, m))]])
@@ -518,6 +519,8 @@ class Subsystem:
                 "their own (M22 - M21 M11^-1 M12 is not positive definite; a joint without "
                 "actuator inertia that carries a single mass?)"
             ) from None
+        import scipy.linalg  # (a function-level import: `import flexmodel` without SciPy)
+
         lam_free = scipy.linalg.eigh(K22, Ms, eigvals_only=True)
         lam_c, phi = scipy.linalg.eigh(K22, M22)
         idx = np.argmax(np.abs(phi), axis=0)
