@@ -398,6 +398,16 @@ def jacobi_sv(C: np.ndarray, max_sweeps: int = JACOBI_MAX_SWEEPS) -> tuple[np.nd
 _KAPPA_NEEDED = 1e-6
 
 
+def _absolute_bound(sv: np.ndarray, m: int, k: int) -> tuple[np.ndarray, float]:
+    """``c eps sigma_1 / sigma_i`` for values ``sv`` (..., descending) of m x k matrices, and ``c eps``.
+
+    ``c = 4 sqrt(m k)``: the bound every backward-stable SVD keeps (``inf`` for a zero value).
+    """
+    c = 4.0 * np.sqrt(m * k) * np.finfo(float).eps
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return c * np.where(sv > 0, sv[..., :1] / sv, np.inf), c
+
+
 def relative_sv(C: np.ndarray, errors: bool = False):  # type: ignore[no-untyped-def]
     """Singular values (descending) of m x k matrices ``C`` (..., m, k), k >= m, to relative accuracy.
 
@@ -466,9 +476,7 @@ def relative_sv(C: np.ndarray, errors: bool = False):  # type: ignore[no-untyped
     sv = out.reshape(C.shape[:-2] + (m,))
     if not errors:
         return sv
-    c = 4.0 * np.sqrt(m * k) * np.finfo(float).eps
-    with np.errstate(divide="ignore", invalid="ignore"):
-        err = c * np.where(out > 0, out[:, :1] / out, np.inf)
+    err, c = _absolute_bound(out, m, k)
     err[~np.isfinite(out)] = np.inf
     need = graded & (err[:, -1] > _KAPPA_NEEDED)
     if need.any():
@@ -512,9 +520,7 @@ def _closed_form_errors(sigma: np.ndarray, sub: Subsystem) -> dict[str, np.ndarr
     sigma_1`` of the exact one.
     """
     m, k = sub.n_elastic, sub.n_elastic * sub.n_joints
-    c = 4.0 * np.sqrt(m * k) * np.finfo(float).eps
-    with np.errstate(divide="ignore", invalid="ignore"):
-        err = c * np.where(sigma > 0, sigma[..., :1] / sigma, np.inf)
+    err, _ = _absolute_bound(sigma, m, k)
     return {"error": err, "ratio_error": err[..., 0] + err[..., -1]}
 
 

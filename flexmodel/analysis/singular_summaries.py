@@ -196,15 +196,17 @@ def min_ratio_bounds(
     else:
         a, b = np.full_like(t, math.nan), t
     one = len(plane.vary) == 1
-    ratio, error = np.empty(0), np.empty(0)
+    ratios: list[np.ndarray] = []
+    errors: list[np.ndarray] = []
     for start in range(0, len(a), FIRST_POINTS):
         stop = start + FIRST_POINTS
         g = sigma_grid(sub, b[start:stop] if one else a[start:stop],
                        None if one else b[start:stop], params, plane, scaled=False)  # fmt: skip
-        ratio = np.concatenate([ratio, g["ratio"]])
-        error = np.concatenate([error, g["ratio_error"]])
-        if start == 0 and not (error < 1).any():
+        ratios.append(g["ratio"])
+        errors.append(g["ratio_error"])
+        if start == 0 and not (errors[0] < 1).any():
             break
+    ratio, error = np.concatenate(ratios), np.concatenate(errors)
     with np.errstate(invalid="ignore"):
         k = int(np.nanargmin(ratio))
         lower = float(np.nanmin(ratio * np.maximum(0.0, 1 - error)))
