@@ -30,14 +30,22 @@ relative to its root): :func:`relative_compliance` proves it, or raises.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from fractions import Fraction
 
 import sympy as sp
 
-from .chain import Chain, Segment, has_fixed_trig
+from .chain import Chain, Segment, Spring, has_fixed_trig
 from .description import DescriptionError
 
-__all__ = ["relative_compliance", "root_moment_rows", "root_moment_table"]
+__all__ = [
+    "Load",
+    "loads",
+    "generic_columns",
+    "relative_compliance",
+    "root_moment_rows",
+    "root_moment_table",
+]
 
 Simplify = Callable[[sp.Expr], sp.Expr]
 
@@ -53,23 +61,118 @@ def _flexibility(seg: Segment) -> sp.Matrix:
     return F
 
 
+@dataclass(frozen=True)
+class Load:
+    """A unit generalised force: the load system conjugate to one generic coordinate.
+
+    ``kind`` is ``"t"`` (the translation of ``node`` along its link's axis ``a``: a force
+    ``u`` at the node, ``-u`` at the node before its link and, where a frame's rotation
+    upstream is a coordinate, the moment that makes the system self-equilibrated there),
+    ``"r"`` (the rotation of ``node`` about ``u``: a moment, cancelled at the last frame
+    whose rotation is a coordinate) or ``"j"`` (an elastic joint's deflection: a torque or
+    force pair across the joint, which loads its spring only).
+    """
+
+    col: int
+    kind: str
+    node: int  # the node (kinds "t", "r"), the spring's index (kind "j")
+    a: int
+    u: sp.Matrix
+
+
+def loads(ch: Chain) -> list[Load]:
+    """Every load, columns ``3 i + a`` for the translations of node ``i`` first, then the
+    rotations of the nodes that carry a body, then the deflections of the elastic joints."""
+    out = [
+        Load(3 * nd.index + a, "t", nd.index, a, u)
+        for nd in ch.nodes
+        for a, u in enumerate(nd.frame)
+    ]
+    col = 3 * len(ch.nodes)
+    for nd in ch.nodes:
+        if nd.rot:
+            for a, u in enumerate(nd.frame):
+                out.append(Load(col, "r", nd.index, a, u))
+                col += 1
+    for i, spr in enumerate(ch.springs):
+        if spr.symbol is not None:
+            out.append(Load(col, "j", i, 0, spr.axis))
+            col += 1
+    return out
+
+
+def generic_columns(ch: Chain) -> list[int]:
+    """The column of :func:`loads` of each generic coordinate, ``ch.generic`` order."""
+    col: dict[sp.Symbol, int] = {}
+    for ld in loads(ch):
+        if ld.kind == "t" and ld.a < 2:
+            col[ch.nodes[ld.node].coords[ld.a]] = ld.col
+        elif ld.kind == "r":
+            col[ch.nodes[ld.node].rot[ld.a]] = ld.col
+        elif ld.kind == "j":
+            sym = ch.springs[ld.node].symbol
+            assert sym is not None
+            col[sym] = ld.col
+    return [col[s] for s in ch.generic]
+
+
+def _moment_on(ch: Chain, ld: Load, element: int, root: sp.Matrix, t: sp.Matrix, first_node: int):
+    """``(A, B)``: the section moment ``A + s B`` of ``ld`` along a beam at chain position
+    ``element`` (root ``root``, axis ``t``), ``None`` where the load does not reach it.
+
+    A node's own link is reached from the node's root side: the caller passes the segment
+    (``first_node``: the index of the first node at or beyond the segment's end).
+    """
+    if ld.kind == "j":
+        return None
+    nd = ch.nodes[ld.node]
+    u = ld.u
+    if ld.kind == "r":
+        if nd.rot_zero_upto < element <= nd.element:
+            return u, sp.zeros(3, 1)
+        return None
+    if element == nd.element:
+        if nd.index < first_node:
+            return None
+        return (nd.rigid - root).cross(u), -t.cross(u)
+    if nd.prev_element < element < nd.element:
+        return (nd.rigid - root).cross(u), -t.cross(u)
+    if nd.trans_zero_upto < element <= nd.prev_element:
+        assert nd.prev is not None
+        return (nd.rigid - ch.nodes[nd.prev].rigid).cross(u), sp.zeros(3, 1)
+    return None
+
+
+def _spring_load(ch: Chain, ld: Load, spr: Spring) -> sp.Expr:
+    """The torque (force, prismatic) that ``ld`` puts on the condensed spring ``spr``."""
+    if ld.kind == "j":
+        return sp.Integer(0)
+    nd = ch.nodes[ld.node]
+    i = spr.element
+    if ld.kind == "r":
+        if spr.prismatic or not (nd.rot_zero_upto < i < nd.element):
+            return sp.Integer(0)
+        return (spr.axis.T * ld.u)[0, 0]
+    if nd.prev_element < i < nd.element:
+        if spr.prismatic:
+            return (spr.axis.T * ld.u)[0, 0]
+        return (spr.axis.T * (nd.rigid - spr.point).cross(ld.u))[0, 0]
+    if nd.trans_zero_upto < i < nd.prev_element and not spr.prismatic:
+        assert nd.prev is not None
+        return (spr.axis.T * (nd.rigid - ch.nodes[nd.prev].rigid).cross(ld.u))[0, 0]
+    return sp.Integer(0)
+
+
 def _moment_matrices(ch: Chain, seg: Segment) -> tuple[sp.Matrix, sp.Matrix]:
-    """``A, B`` (3 x 3n) with section moment ``(A + s B) Q`` per unit coordinate force."""
-    n = len(ch.nodes)
-    A = sp.zeros(3, 3 * n)
-    B = sp.zeros(3, 3 * n)
-    for node in ch.nodes:
-        if node.index < seg.first_node:
-            continue
-        carries_prev = node.prev is not None and node.prev >= seg.first_node
-        for a, u in enumerate(node.frame):
-            col = 3 * node.index + a
-            if carries_prev:
-                assert node.prev is not None
-                A[:, col] = (node.rigid - ch.nodes[node.prev].rigid).cross(u)
-            else:
-                A[:, col] = (node.rigid - seg.root).cross(u)
-                B[:, col] = -seg.t.cross(u)
+    """``A, B`` (3 x columns) with section moment ``(A + s B) Q`` per unit coordinate force."""
+    lds = loads(ch)
+    ncol = len(lds)
+    A = sp.zeros(3, ncol)
+    B = sp.zeros(3, ncol)
+    for ld in lds:
+        ab = _moment_on(ch, ld, seg.element, seg.root, seg.t, seg.first_node)
+        if ab is not None:
+            A[:, ld.col], B[:, ld.col] = ab
     return A, B
 
 
@@ -84,7 +187,12 @@ def _links(ch: Chain) -> list[list[Segment]]:
 
 
 def _link_compliance(
-    ch: Chain, segs: list[Segment], C: sp.Matrix, simplify: Simplify, dirty: set[tuple[int, int]]
+    ch: Chain,
+    segs: list[Segment],
+    C: sp.Matrix,
+    simplify: Simplify,
+    dirty: set[tuple[int, int]],
+    all_loads: list[Load],
 ) -> None:
     """Add one link's share of the compliance to ``C`` (3n x 3n), in closed form.
 
@@ -109,18 +217,17 @@ def _link_compliance(
     # columns: own nodes (fraction r of the link, axis a) and the loads beyond
     own: list[tuple[int, int, Fraction]] = []
     far: list[tuple[int, sp.Matrix, sp.Matrix]] = []
-    for node in ch.nodes:
-        if node.index < n0:
+    for ld in all_loads:
+        nd = ch.nodes[ld.node] if ld.kind != "j" else None
+        if nd is not None and ld.kind == "t" and nd.element == first.element:
+            own.append((ld.col, ld.a, Fraction(nd.k, N)))
             continue
-        for a, u in enumerate(node.frame):
-            col = 3 * node.index + a
-            if node.link == first.link:
-                own.append((col, a, Fraction(node.k, N)))
-            elif node.prev is not None and node.prev >= n0:
-                far.append((col, (node.rigid - ch.nodes[node.prev].rigid).cross(u), sp.zeros(3, 1)))
-            else:
-                assert N == 1  # only a massless link (one segment) carries such loads
-                far.append((col, (node.rigid - root).cross(u), -t.cross(u)))
+        ab = _moment_on(ch, ld, first.element, root, t, n0)
+        if ab is None:
+            continue
+        if ab[1] != sp.zeros(3, 1) and ld.kind == "t":
+            assert N == 1  # only a massless link (one segment) carries such loads
+        far.append((ld.col, ab[0], ab[1]))
     # every product in the link's own frame, where F is diagonal: the components of
     # each moment vector are brought to normal form once (the angles upstream of the
     # link cancel there), so the products of pairs stay small
@@ -188,7 +295,11 @@ def _add(
 
 
 def relative_compliance(ch: Chain, simplify: Simplify) -> sp.Matrix:
-    """Compliance of the generic elastic coordinates (2n x 2n, node by node, x then y).
+    """Compliance of the generic elastic coordinates (``ch.generic`` order).
+
+    The translations of the nodes (x, y along their link's axes), the rotations of the
+    nodes that carry a body, the deflections of the elastic joints; the condensed elastic
+    joints (two springs in series) add their flexibility to the loads through them.
 
     Raises
     ------
@@ -196,34 +307,56 @@ def relative_compliance(ch: Chain, simplify: Simplify) -> sp.Matrix:
         If a node could move along its link relative to its root (the chain
         is not axially rigid in these coordinates).
     """
-    n = len(ch.nodes)
-    C = sp.zeros(3 * n, 3 * n)
+    lds = loads(ch)
+    ncol = len(lds)
+    C = sp.zeros(ncol, ncol)
     dirty: set[tuple[int, int]] = set()
     for segs in _links(ch):
-        _link_compliance(ch, segs, C, simplify, dirty)
+        _link_compliance(ch, segs, C, simplify, dirty, lds)
+    _spring_compliance(ch, lds, C, dirty)
     for i, j in dirty:
         C[i, j] = simplify(C[i, j])
         C[j, i] = C[i, j]
     for node in ch.nodes:
         ax = 3 * node.index + 2
-        if any(C[ax, j] != 0 for j in range(3 * n)):
+        if any(C[ax, j] != 0 for j in range(ncol)):
             raise DescriptionError(
                 f"{ch.desc.name}: node {node.k} of link {node.link!r} can move along its link "
-                "relative to the node before it (a massless flexible link between them?); "
-                "put a mass at the joint between them"
+                "relative to the node before it (a massless flexible link or elastic joint "
+                "between them, or an offset after a point mass whose rotation is condensed); "
+                "put a mass at the joint between them, or a body with an inertia tensor at the "
+                "node before it"
             )
-    keep = [3 * i + a for i in range(n) for a in (0, 1)]
+    keep = generic_columns(ch)
     return C.extract(keep, keep)
 
 
+def _spring_compliance(
+    ch: Chain, lds: list[Load], C: sp.Matrix, dirty: set[tuple[int, int]]
+) -> None:
+    """The elastic joints' share: ``1/k`` on an explicit deflection, and the flexibility
+    ``(a . M_i)(a . M_j) / k`` of a condensed spring under the loads through it."""
+    col_of = {ld.node: ld.col for ld in lds if ld.kind == "j"}
+    for i, spr in enumerate(ch.springs):
+        if spr.symbol is not None:
+            c = col_of[i]
+            _add(C, c, c, 1 / spr.stiffness, dirty)
+            continue
+        through = [(ld.col, _spring_load(ch, ld, spr)) for ld in lds]
+        through = [(c, x) for c, x in through if x != 0]
+        for a, (ci, xi) in enumerate(through):
+            for cj, xj in through[a:]:
+                _add(C, ci, cj, xi * xj / spr.stiffness, dirty)
+
+
 def relative_compliance_by_segments(ch: Chain, simplify: Simplify) -> sp.Matrix:
-    """:func:`relative_compliance` summed segment by segment (3n x 3n, no check).
+    """:func:`relative_compliance` summed segment by segment (every load column, no check).
 
     The direct form of the unit-load method, one integral per segment, kept
     as the reference that the closed form per link is tested against.
     """
-    n = len(ch.nodes)
-    C = sp.zeros(3 * n, 3 * n)
+    lds = loads(ch)
+    C = sp.zeros(len(lds), len(lds))
     for seg in ch.segments:
         F = _flexibility(seg)
         if F == sp.zeros(3, 3):
@@ -233,6 +366,7 @@ def relative_compliance_by_segments(ch: Chain, simplify: Simplify) -> sp.Matrix:
         FA, FB = F * A, F * B
         X = A.T * FB
         C += l * (A.T * FA) + l**2 / 2 * (X + X.T) + l**3 / 3 * (B.T * FB)
+    _spring_compliance(ch, lds, C, set())
     return C.applyfunc(simplify)
 
 
@@ -243,8 +377,7 @@ def root_moment_rows(ch: Chain, simplify: Simplify) -> tuple[list[str], sp.Matri
     along ``+ex`` beyond the root) and ``"<link> y-bending"`` (about ``-ex``,
     positive for a load along ``+ey``); columns the generic coordinates.
     """
-    n = len(ch.nodes)
-    keep = [3 * i + a for i in range(n) for a in (0, 1)]
+    keep = generic_columns(ch)
     names: list[str] = []
     rows: list[sp.Matrix] = []
     for seg in ch.segments:
@@ -255,7 +388,7 @@ def root_moment_rows(ch: Chain, simplify: Simplify) -> tuple[list[str], sp.Matri
         names += [f"{seg.link} x-bending", f"{seg.link} y-bending"]
         rows += [seg.ey.T * A, -seg.ex.T * A]
     if not rows:
-        return [], sp.zeros(0, 2 * n)
+        return [], sp.zeros(0, len(keep))
     return names, sp.Matrix.vstack(*rows).applyfunc(simplify)
 
 
@@ -268,8 +401,7 @@ def root_moment_table(ch: Chain, simplify: Simplify) -> tuple[list[str], sp.Matr
     a positive torsion twists the link's far end positively about ``+t``); columns the
     generic coordinates.
     """
-    n = len(ch.nodes)
-    keep = [3 * i + a for i in range(n) for a in (0, 1)]
+    keep = generic_columns(ch)
     names: list[str] = []
     rows: list[sp.Matrix] = []
     for seg in ch.segments:
@@ -280,5 +412,5 @@ def root_moment_table(ch: Chain, simplify: Simplify) -> tuple[list[str], sp.Matr
         names += [f"{seg.link} x-bending", f"{seg.link} y-bending", f"{seg.link} torsion"]
         rows += [seg.ey.T * A, -seg.ex.T * A, seg.t.T * A]
     if not rows:
-        return [], sp.zeros(0, 2 * n)
+        return [], sp.zeros(0, len(keep))
     return names, sp.Matrix.vstack(*rows).applyfunc(simplify)

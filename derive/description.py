@@ -24,6 +24,8 @@ __all__ = [
     "Joint",
     "Link",
     "Fixed",
+    "Frame",
+    "Body",
     "Redefinition",
     "Description",
     "load_description",
@@ -89,7 +91,24 @@ BRYSON_UNITS = {
 }
 #: The sensor kinds of a ``[sensors]`` spec (flexmodel.core.sensors checks the rest on load).
 _SENSOR_KINDS = ("coord", "rate", "strain", "torsion", "accel")
-_JOINT_KEYS = {"joint", "axis", "inertia", "servo_gain"}
+_JOINT_KEYS = {
+    "joint",
+    "axis",
+    "inertia",
+    "servo_gain",
+    "type",
+    "stiffness",
+    "damping",
+    "deflection",
+}
+_JOINT_TYPES = ("revolute", "prismatic")
+#: A joint's units by type: (coordinate, inertia, servo gain, stiffness, damping).
+JOINT_UNITS = {
+    "revolute": ("rad", "kg m^2", "N m s/rad", "N m/rad", "N m s/rad"),
+    "prismatic": ("m", "kg", "N s/m", "N/m", "N s/m"),
+}
+_BODY_KEYS = {"body", "mass", "com", "inertia"}
+_FRAME_KEYS = {"offset", "rpy_deg"}
 _LINK_KEYS = {
     "link",
     "length",
@@ -102,7 +121,7 @@ _LINK_KEYS = {
 }
 _FIXED_KEYS = {"fixed", "angle_deg"}
 _PARAM_KEYS = {"value", "unit", "doc", "allow_zero"}
-_ELEMENT_KEYS = _JOINT_KEYS | _LINK_KEYS | _FIXED_KEYS
+_ELEMENT_KEYS = _JOINT_KEYS | _LINK_KEYS | _FIXED_KEYS | _BODY_KEYS | _FRAME_KEYS
 #: Names the generated code binds itself (casadi's module, the Functions' inputs, a
 #: helper); a parameter, joint or coordinate of that name would shadow them.
 _RESERVED = ("ca", "q", "qd", "theta", "p", "tau", "spd_inverse", "METADATA")
@@ -127,12 +146,29 @@ class Parameter:
     allow_zero: bool = False
 
 
+#: A joint's axis: a coordinate axis of the current frame, or a unit vector in it.
+Axis = str | tuple[float, float, float]
+
+
 @dataclass(frozen=True)
 class Joint:
     name: str
-    axis: str
+    axis: Axis
     inertia: Quantity | None
     servo_gain: Quantity | None
+    #: "revolute" (coordinate in rad) or "prismatic" (in m)
+    type: str = "revolute"
+    #: an elastic joint's stiffness [N m/rad or N/m] (None: rigid)
+    stiffness: Quantity | None = None
+    #: its damping [N m s/rad or N s/m] (None: undamped)
+    damping: Quantity | None = None
+    #: the name of its elastic deflection (the link side is the joint's coordinate plus it)
+    deflection: str | None = None
+
+    @property
+    def units(self) -> tuple[str, str, str, str, str]:
+        """(coordinate, inertia, servo gain, stiffness, damping) units of its type."""
+        return JOINT_UNITS[self.type]
 
 
 @dataclass(frozen=True)
@@ -154,6 +190,25 @@ class Fixed:
 
 
 @dataclass(frozen=True)
+class Frame:
+    """A rigid, massless change of frame: ``offset`` [m] first, then the rotation ``rpy_deg``."""
+
+    offset: tuple[Quantity, Quantity, Quantity] | None
+    rpy_deg: tuple[float, float, float] | None
+
+
+@dataclass(frozen=True)
+class Body:
+    """A rigid body at the current point: mass, centre of mass, inertia about it (current frame)."""
+
+    name: str
+    mass: Quantity
+    com: tuple[Quantity, Quantity, Quantity]
+    #: ``(Ixx, Iyy, Izz, Ixy, Ixz, Iyz)`` about the centre of mass, or None (a point mass)
+    inertia: tuple[Quantity, Quantity, Quantity, Quantity, Quantity, Quantity] | None
+
+
+@dataclass(frozen=True)
 class Redefinition:
     """``name = sum(coefficient * coordinate)``, replacing ``replaces``."""
 
@@ -162,7 +217,11 @@ class Redefinition:
     replaces: str
 
 
-Element = Joint | Link | Fixed
+Element = Joint | Link | Fixed | Frame | Body
+
+#: Fields added to the chain elements after the first format: left out of the meaning key
+#: where they hold their default, so that a description without them keeps its key.
+_NEW_FIELD_DEFAULTS = {"type": "revolute", "stiffness": None, "damping": None, "deflection": None}
 
 
 @dataclass(frozen=True)
@@ -189,6 +248,10 @@ class Description:
     def links(self) -> tuple[Link, ...]:
         return tuple(e for e in self.chain if isinstance(e, Link))
 
+    @property
+    def bodies(self) -> tuple[Body, ...]:
+        return tuple(e for e in self.chain if isinstance(e, Body))
+
     def parameter(self, name: str) -> Parameter:
         for p in self.parameters:
             if p.name == name:
@@ -207,7 +270,14 @@ def meaning_key(desc: Description) -> str:
     """
 
     def tagged(e: object) -> dict[str, Any]:
-        return {"kind": type(e).__name__, **dataclasses.asdict(e)}  # type: ignore[call-overload]
+        fields = dataclasses.asdict(e)  # type: ignore[call-overload]
+        if isinstance(e, Joint):
+            fields = {
+                k: v
+                for k, v in fields.items()
+                if k not in _NEW_FIELD_DEFAULTS or v != _NEW_FIELD_DEFAULTS[k]
+            }
+        return {"kind": type(e).__name__, **fields}
 
     content = {
         "name": desc.name,
@@ -337,9 +407,14 @@ class _Parser:
         gravity = self.quantity(data.get("gravity", 0.0), "gravity", "m/s^2", allow_zero=True)
         chain = self.parse_chain(data["chain"])
         n_coordinates = sum(
-            1 if isinstance(e, Joint) else len(e.coordinates or ())
+            (2 if e.stiffness is not None else 1)
+            if isinstance(e, Joint)
+            else len(e.coordinates or ()) + (3 if isinstance(e, Body) else 0)
+            if isinstance(e, Link)
+            else 3
+            if isinstance(e, Body)
+            else 0
             for e in chain
-            if not isinstance(e, Fixed)
         )
         if n_coordinates > MAX_COORDINATES:
             raise self.fail(
@@ -446,34 +521,23 @@ class _Parser:
             what = f"chain element {i}"
             if not isinstance(item, dict):
                 raise self.fail(f"{what} must be a table")
-            kinds = [k for k in ("joint", "link", "fixed") if k in item]
+            kinds = [k for k in ("joint", "link", "fixed", "body") if k in item]
+            if not kinds and set(item) & _FRAME_KEYS:
+                kinds = ["frame"]
             if len(kinds) != 1:
                 unknown = sorted(set(item) - _ELEMENT_KEYS)
                 if not kinds and unknown:
                     raise self.fail(
                         f"{what}: unknown key {unknown[0]!r}; a chain element has exactly one "
-                        "of 'joint', 'link', 'fixed'"
+                        "of 'joint', 'link', 'fixed', 'body', or is an 'offset'/'rpy_deg' frame"
                     )
                 raise self.fail(
-                    f"{what} must have exactly one of 'joint', 'link', 'fixed' "
-                    f"(it has {', '.join(map(repr, item)) or 'no key'})"
+                    f"{what} must have exactly one of 'joint', 'link', 'fixed', 'body' (or only "
+                    f"'offset'/'rpy_deg'); it has {', '.join(map(repr, item)) or 'no key'}"
                 )
             kind = kinds[0]
             if kind == "joint":
-                self.keys(item, _JOINT_KEYS, what)
-                jname = self.ident(item["joint"], f"{what}: joint")
-                what = f"joint {jname!r}"
-                axis = item.get("axis")
-                if axis not in _AXES:
-                    raise self.fail(f"{what}: axis must be 'x', 'y' or 'z', got {axis!r}")
-                inertia = item.get("inertia")
-                if inertia is not None:
-                    inertia = self.quantity(inertia, f"{what}: inertia", "kg m^2", True)
-                gain = item.get("servo_gain")
-                if gain is not None:
-                    gain = self.quantity(gain, f"{what}: servo_gain", "N m s/rad")
-                self.unique(jname, names, what)
-                out.append(Joint(jname, axis, inertia, gain))
+                out.append(self.parse_joint(item, what, names))
             elif kind == "fixed":
                 self.keys(item, _FIXED_KEYS, what)
                 axis = item["fixed"]
@@ -490,9 +554,198 @@ class _Parser:
                 if not math.isfinite(float(angle)):
                     raise self.fail(f"{what}: angle_deg must be finite [deg], got {angle!r}")
                 out.append(Fixed(axis, float(angle)))
+            elif kind == "frame":
+                self.keys(item, _FRAME_KEYS, what)
+                offset = (
+                    self.vector(item["offset"], f"{what}: offset", "m", 3)
+                    if "offset" in item
+                    else None
+                )
+                rpy = None
+                if "rpy_deg" in item:
+                    raw = item["rpy_deg"]
+                    if (
+                        not isinstance(raw, list)
+                        or len(raw) != 3
+                        or any(
+                            isinstance(v, bool)
+                            or not isinstance(v, (int, float))
+                            or not math.isfinite(v)
+                            for v in raw
+                        )
+                    ):
+                        raise self.fail(
+                            f"{what}: rpy_deg must be three finite numbers [roll, pitch, yaw] "
+                            f"[deg], got {raw!r}"
+                        )
+                    rpy = (float(raw[0]), float(raw[1]), float(raw[2]))
+                out.append(Frame(offset, rpy))  # type: ignore[arg-type]
+            elif kind == "body":
+                out.append(self.parse_body(item, what, names))
             else:
                 out.append(self.parse_link(item, what, names))
+        self.check_elastic_joints(out)
         return tuple(out)
+
+    def signed(self, value: Any, what: str, unit: str) -> Quantity:
+        """A number of either sign [unit], or a parameter name."""
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            if not math.isfinite(float(value)):
+                raise self.fail(f"{what} must be finite [{unit}], got {value!r}")
+            return float(value)
+        return self.quantity(value, what, unit)
+
+    def vector(self, raw: Any, what: str, unit: str, n: int) -> tuple[Quantity, ...]:
+        if not isinstance(raw, list) or len(raw) != n:
+            raise self.fail(f"{what} must be a list of {n} values [{unit}], got {raw!r}")
+        return tuple(self.signed(v, f"{what}[{k}]", unit) for k, v in enumerate(raw))
+
+    def parse_joint(self, item: dict, what: str, names: set[str]) -> Joint:
+        self.keys(item, _JOINT_KEYS, what)
+        jname = self.ident(item["joint"], f"{what}: joint")
+        what = f"joint {jname!r}"
+        jtype = item.get("type", "revolute")
+        if jtype not in _JOINT_TYPES:
+            raise self.fail(
+                f"{what}: type must be 'revolute' or 'prismatic', got {jtype!r} (a fixed joint "
+                "is an 'offset'/'rpy_deg' element; floating and planar joints are not modelled)"
+            )
+        _, u_inertia, u_gain, u_stiff, u_damp = JOINT_UNITS[jtype]
+        raw = item.get("axis")
+        axis: Axis
+        if raw in _AXES:
+            axis = raw
+        elif isinstance(raw, list):
+            vec = self.vector(raw, f"{what}: axis", "-", 3)
+            if any(isinstance(v, str) for v in vec):
+                raise self.fail(f"{what}: axis must be three numbers, got {raw!r}")
+            norm = math.sqrt(sum(float(v) ** 2 for v in vec))
+            if not norm > 0:
+                raise self.fail(f"{what}: axis {raw!r} is the zero vector (it has no direction)")
+            axis = tuple(float(v) for v in vec)  # type: ignore[assignment]
+        else:
+            raise self.fail(
+                f"{what}: axis must be 'x', 'y', 'z' or a vector [ax, ay, az], got {raw!r}"
+            )
+        inertia = item.get("inertia")
+        if inertia is not None:
+            inertia = self.quantity(inertia, f"{what}: inertia", u_inertia, True)
+        gain = item.get("servo_gain")
+        if gain is not None:
+            gain = self.quantity(gain, f"{what}: servo_gain", u_gain)
+        stiffness = damping = deflection = None
+        if "stiffness" in item:
+            stiffness = self.quantity(item["stiffness"], f"{what}: stiffness", u_stiff)
+            deflection = self.ident(item.get("deflection", f"{jname}_d"), f"{what}: deflection")
+        for key in ("damping", "deflection"):
+            if key in item and stiffness is None:
+                raise self.fail(
+                    f"{what}: {key} needs stiffness [{u_stiff}] (only an elastic joint has one)"
+                )
+        if "damping" in item:
+            damping = self.quantity(item["damping"], f"{what}: damping", u_damp, True)
+        self.unique(jname, names, what)
+        if deflection is not None:
+            self.unique(deflection, names, f"{what}: deflection")
+        return Joint(jname, axis, inertia, gain, jtype, stiffness, damping, deflection)
+
+    def parse_body(self, item: dict, what: str, names: set[str]) -> Body:
+        self.keys(item, _BODY_KEYS, what)
+        bname = self.ident(item["body"], f"{what}: body")
+        what = f"body {bname!r}"
+        if "mass" not in item:
+            raise self.fail(f"{what}: missing 'mass' [kg]")
+        mass = self.quantity(item["mass"], f"{what}: mass", "kg")
+        com = self.vector(item.get("com", [0.0, 0.0, 0.0]), f"{what}: com", "m", 3)
+        inertia = None
+        if "inertia" in item:
+            raw = item["inertia"]
+            if not isinstance(raw, list) or len(raw) != 6:
+                raise self.fail(
+                    f"{what}: inertia must list six values [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] "
+                    f"[kg m^2], got {raw!r}"
+                )
+            keys = ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
+            inertia = tuple(
+                self.quantity(v, f"{what}: inertia {k}", "kg m^2")
+                if n < 3
+                else self.signed(v, f"{what}: inertia {k}", "kg m^2")
+                for n, (k, v) in enumerate(zip(keys, raw))
+            )
+            self.check_inertia(inertia, what)
+        self.unique(bname, names, what)
+        return Body(bname, mass, com, inertia)  # type: ignore[arg-type]
+
+    def value_of(self, q: Quantity) -> float:
+        return float(self.params[q].value) if isinstance(q, str) else float(q)
+
+    def check_inertia(self, inertia: tuple, what: str) -> None:
+        """An inertia tensor must be physical: positive definite, triangle inequality."""
+        ixx, iyy, izz, ixy, ixz, iyz = (self.value_of(v) for v in inertia)
+        mat = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]
+        # principal minors (Sylvester) for positive definiteness
+        d1 = ixx
+        d2 = ixx * iyy - ixy * ixy
+        d3 = (
+            mat[0][0] * (mat[1][1] * mat[2][2] - mat[1][2] * mat[2][1])
+            - mat[0][1] * (mat[1][0] * mat[2][2] - mat[1][2] * mat[2][0])
+            + mat[0][2] * (mat[1][0] * mat[2][1] - mat[1][1] * mat[2][0])
+        )
+        scale = max(abs(x) for x in (ixx, iyy, izz, ixy, ixz, iyz))
+        if not (d1 > 0 and d2 > 1e-12 * scale**2 and d3 > 1e-12 * scale**3):
+            raise self.fail(
+                f"{what}: inertia [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] = "
+                f"{[ixx, iyy, izz, ixy, ixz, iyz]} kg m^2 is not positive definite "
+                "(not the inertia of a body)"
+            )
+        # the principal moments must satisfy the triangle inequality (a body's mass lies in space)
+        tr = ixx + iyy + izz
+        # the eigenvalues of a symmetric 3x3 (closed form)
+        q = tr / 3
+        p1 = ixy**2 + ixz**2 + iyz**2
+        p2 = (ixx - q) ** 2 + (iyy - q) ** 2 + (izz - q) ** 2 + 2 * p1
+        pp = math.sqrt(p2 / 6)
+        if pp == 0:
+            eig = [q, q, q]
+        else:
+            b = [[(mat[i][j] - (q if i == j else 0)) / pp for j in range(3)] for i in range(3)]
+            detb = (
+                b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1])
+                - b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0])
+                + b[0][2] * (b[1][0] * b[2][1] - b[1][1] * b[2][0])
+            )
+            r = max(-1.0, min(1.0, detb / 2))
+            phi = math.acos(r) / 3
+            e1 = q + 2 * pp * math.cos(phi)
+            e3 = q + 2 * pp * math.cos(phi + 2 * math.pi / 3)
+            eig = [e1, 3 * q - e1 - e3, e3]
+        big = max(eig)
+        if big > (tr - big) * (1 + 1e-9):
+            raise self.fail(
+                f"{what}: inertia's principal moments {sorted(eig)} kg m^2 break the triangle "
+                f"inequality (the largest, {big:.6g}, exceeds the sum of the other two): not the "
+                "inertia of a body"
+            )
+
+    def check_elastic_joints(self, chain: list[Element]) -> None:
+        """An elastic joint needs a link side that moves: some mass after it in the chain."""
+        for i, el in enumerate(chain):
+            if not isinstance(el, Joint) or el.stiffness is None:
+                continue
+            after = chain[i + 1 :]
+            if not any(
+                isinstance(e, Body)
+                or (
+                    isinstance(e, Link)
+                    and (e.tip_mass is not None or e.mass_per_length is not None)
+                )
+                for e in after
+            ):
+                raise self.fail(
+                    f"joint {el.name!r}: stiffness is given, but no mass follows the joint in the "
+                    "chain: its link side has nothing to move (remove stiffness, or add the body "
+                    "it drives)"
+                )
 
     def unique(self, name: str, names: set[str], what: str) -> None:
         if name in names:
@@ -622,6 +875,11 @@ class _Parser:
             if isinstance(el, Joint):
                 named.append((f"joint {el.name!r}", el.name))
                 coords.append(el.name)
+                if el.deflection is not None:
+                    named.append((f"joint {el.name!r}: deflection", el.deflection))
+                    coords.append(el.deflection)
+            elif isinstance(el, Body):
+                named.append((f"body {el.name!r}", el.name))
             elif isinstance(el, Link):
                 named += [(f"link {el.name!r}: coordinate {c!r}", c) for c in el.coordinates or ()]
                 coords += list(el.coordinates or ())

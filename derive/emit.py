@@ -62,8 +62,22 @@ class FunctionSpec:
     returns: tuple[tuple[str, str, str], ...] | None = None
 
 
+#: A rational constant with a numerator or denominator beyond this is printed as the nearest
+#: double (the constants a tilted axis or a non-right fixed rotation brings in are rationals
+#: of double precision, and their products grow beyond what Python's casadi can take).
+BIG_RATIONAL = 10**15
+
+
 class CasadiPrinter(StrPrinter):
     """Print SymPy expressions as Python source over ``casadi`` SX values."""
+
+    def doprint(self, expr):  # type: ignore[override]
+        big = {
+            r: sp.Float(r, 17)
+            for r in getattr(expr, "atoms", lambda *_: ())(sp.Rational)
+            if abs(r.p) > BIG_RATIONAL or r.q > BIG_RATIONAL
+        }
+        return super().doprint(expr.xreplace(big) if big else expr)
 
     _functions = {"sin", "cos", "tan", "exp", "log", "sqrt", "atan2", "fabs"}
 

@@ -46,22 +46,51 @@ def _str(x) -> str | float | None:
     return x if isinstance(x, str) else float(x)
 
 
+def _axis(axis) -> str | tuple[float, ...]:
+    return axis if isinstance(axis, str) else tuple(float(x) for x in axis)
+
+
+def _joint_entry(j) -> dict:
+    """A joint's METADATA entry (the keys of the newer joints only where they are used, so
+    that the modules of descriptions without them are unchanged)."""
+    entry = {
+        "name": j.name,
+        "axis": _axis(j.axis),
+        "inertia": _str(j.inertia),
+        "servo_gain": _str(j.servo_gain),
+    }
+    if j.type != "revolute":
+        entry["type"] = j.type
+    if j.stiffness is not None:
+        entry.update(stiffness=_str(j.stiffness), damping=_str(j.damping), deflection=j.deflection)
+    return entry
+
+
 def metadata(model: ChainModel, blocks: list[Block], uncoupled: list[int]) -> dict:
     desc = model.desc
     ch = model.chain
     nj = len(model.joints)
     coords = []
     for j in desc.joints:
-        coords.append({"name": j.name, "kind": "joint", "axis": j.axis, "unit": "rad"})
+        coords.append({"name": j.name, "kind": "joint", "axis": _axis(j.axis), "unit": j.units[0]})
     node_of = {}
     for nd in ch.nodes:
         for a, sym in zip(("x", "y"), nd.coords):
             node_of[str(sym)] = (nd, a)
+    rot_of = {str(sym): (nd, a) for nd in ch.nodes for a, sym in zip(("rx", "ry", "rz"), nd.rot)}
+    spring_of = {str(sp_.symbol): sp_ for sp_ in ch.springs if sp_.symbol is not None}
+    joint_of = {j.name: j for j in desc.joints}
     defs = {rd.name: rd for rd in desc.redefinitions}
     for sym in model.elastic:
         name = str(sym)
         entry: dict = {"name": name, "kind": "elastic", "unit": "m"}
-        if name in node_of:
+        if name in rot_of:
+            nd, a = rot_of[name]
+            entry.update(unit="rad", link=nd.link, node=nd.k, direction=a, mass=str(nd.mass))
+        elif name in spring_of:
+            spr = spring_of[name]
+            entry.update(unit=joint_of[spr.joint].units[0], joint=spr.joint, direction="deflection")
+        elif name in node_of:
             nd, a = node_of[name]
             entry.update(link=nd.link, node=nd.k, direction=a, mass=str(nd.mass))
         else:
@@ -93,15 +122,7 @@ def metadata(model: ChainModel, blocks: list[Block], uncoupled: list[int]) -> di
         "description_sha256": desc.sha256,
         "generator": GENERATOR_VERSION,
         "gravity": _str(desc.gravity),
-        "joints": tuple(
-            {
-                "name": j.name,
-                "axis": j.axis,
-                "inertia": _str(j.inertia),
-                "servo_gain": _str(j.servo_gain),
-            }
-            for j in desc.joints
-        ),
+        "joints": tuple(_joint_entry(j) for j in desc.joints),
         "links": tuple(
             {
                 "name": lk.name,
@@ -110,6 +131,12 @@ def metadata(model: ChainModel, blocks: list[Block], uncoupled: list[int]) -> di
                 "nodes": sum(1 for nd in ch.nodes if nd.link == lk.name),
             }
             for lk in desc.links
+        ),
+        # (only a description with bodies has the key: the other modules are unchanged)
+        **(
+            {"bodies": tuple({"name": b.name, "mass": _str(b.mass)} for b in desc.bodies)}
+            if desc.bodies
+            else {}
         ),
         "coordinates": tuple(coords),
         "n_joints": nj,

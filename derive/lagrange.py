@@ -27,7 +27,7 @@ from functools import cached_property
 import sympy as sp
 
 from . import beams, trig
-from .chain import Chain, build_chain, check_names
+from .chain import BodyMass, Chain, build_chain, check_names, unit_vector
 from .description import Description, DescriptionError
 
 __all__ = ["Block", "ChainModel"]
@@ -169,7 +169,7 @@ class ChainModel:
         cols = []
         for i, v in enumerate(self.q):
             if i == 0 and self.chain.first_joint_eliminated:
-                axis = sp.Matrix(_axis(self.chain.joint_axes[0]))
+                axis = unit_vector(self.chain.joint_axes[0])
                 cols.append(axis.cross(pos))
             elif not ({v} | self._angle_symbols.get(v, set())) & free:
                 cols.append(sp.zeros(3, 1))  # pos does not depend on v
@@ -197,6 +197,17 @@ class ChainModel:
         for mass, pos, _ in self.positions():
             J = self.jacobian(pos)
             M += mass * (J.T * J)
+        for b in self.body_maps():
+            Jp = self.jacobian(b.p)
+            JA = [self.jacobian(b.A[:, k]) for k in range(3)]
+            M += b.mass * (Jp.T * Jp)
+            for k in range(3):
+                if b.h[k] != 0:
+                    X = b.h[k] * (Jp.T * JA[k])
+                    M += X + X.T
+                for l in range(3):
+                    if b.S[k, l] != 0:
+                        M += b.S[k, l] * (JA[k].T * JA[l])
         # the sum is immutable when a Jacobian is (a chain that starts with a fixed rotation)
         M = M.as_mutable()
         for i, j in enumerate(self.desc.joints):
@@ -208,7 +219,7 @@ class ChainModel:
         syms: set[sp.Symbol] = set()
         for e in exprs:
             syms |= e.free_symbols
-        if syms & set(self.joints):
+        if syms & (set(self.joints) - set(self.chain.prismatic)):
             raise ValueError("a joint angle outside its pair")
         return trig.PolyForm(sorted(syms, key=str), self.pairs)
 
@@ -221,13 +232,17 @@ class ChainModel:
         n = len(self.q)
         masses = self.positions()
         inertias = [self.chain.inertia(j) for j in self.desc.joints]
+        bodies = self.body_maps()
         pf = self._polyform(
-            [m for m, _, _ in masses] + [x for _, p, _ in masses for x in p] + inertias
+            [m for m, _, _ in masses]
+            + [x for _, p, _ in masses for x in p]
+            + inertias
+            + [x for b in bodies for x in (*b.p, *b.A, *b.h, *b.S, b.mass)]
         )
         zero = pf.ring.zero
         M = [[zero] * n for _ in range(n)]
         first = self.chain.first_joint_eliminated
-        axis = _axis(self.chain.joint_axes[0]) if first else None
+        axis = tuple(pf.poly(x) for x in unit_vector(self.chain.joint_axes[0])) if first else None
         for mass, pos, _ in masses:
             P = [pf.poly(x) for x in pos]
             cols = []
@@ -248,6 +263,8 @@ class ChainModel:
             for a_, i in enumerate(live):
                 for j in live[a_:]:
                     M[i][j] += m * sum((x * y for x, y in zip(cols[i], cols[j])), zero)
+        for body in self.body_maps():
+            self._add_body_in_the_ring(pf, M, body, axis)
         for i, ia in enumerate(inertias):
             M[i][i] += pf.poly(ia)
         out = sp.zeros(n, n)
@@ -257,6 +274,54 @@ class ChainModel:
                     out[i, j] = out[j, i] = pf.expr(pf.reduce(M[i][j]))
         return out
 
+    def body_maps(self) -> list[BodyMass]:
+        """The bodies with their maps ``p``, ``A`` in the coordinates ``q``."""
+        out = []
+        for b in self.chain.bodies:
+            p = sp.expand(b.p.subs(self._zero_subs).subs(self._coord_subs))
+            A = sp.expand(b.A.subs(self._zero_subs).subs(self._coord_subs))
+            out.append(BodyMass(b.name, b.mass, b.h, b.S, p, A))
+        return out
+
+    def _add_body_in_the_ring(self, pf: trig.PolyForm, M: list, body: BodyMass, axis) -> None:
+        """``M += m p_i.p_j + h.(A_j^T p_i + A_i^T p_j) + tr(A_i S A_j^T)`` for one body.
+
+        Its points move as ``x(r) = p + A r`` (chain.BodyMass): the kinetic energy
+        ``1/2 int |p' + A' r|^2 dm`` has exactly these terms.
+        """
+        n = len(self.q)
+        zero = pf.ring.zero
+        P = [pf.poly(x) for x in body.p]
+        Acols = [[pf.poly(body.A[r, k]) for r in range(3)] for k in range(3)]
+        h = [pf.poly(x) for x in body.h]
+        S = [[pf.poly(body.S[k, l]) for l in range(3)] for k in range(3)]
+        m = pf.poly(body.mass)
+
+        def d(v: list, i: int) -> list:
+            if i == 0 and axis is not None:
+                a = axis
+                return [a[1] * v[2] - a[2] * v[1], a[2] * v[0] - a[0] * v[2],
+                        a[0] * v[1] - a[1] * v[0]]  # fmt: skip
+            return [pf.derivative(x, self.q[i]) for x in v]
+
+        dP = [d(P, i) for i in range(n)]
+        dA = [[d(Acols[k], i) for k in range(3)] for i in range(n)]
+        live = [i for i in range(n) if any(dP[i]) or any(any(c) for c in dA[i])]
+
+        def dot(x: list, y: list):
+            return sum((a * b for a, b in zip(x, y)), zero)
+
+        for a_, i in enumerate(live):
+            for j in live[a_:]:
+                e = m * dot(dP[i], dP[j])
+                for k in range(3):
+                    if h[k]:
+                        e += h[k] * (dot(dP[i], dA[j][k]) + dot(dP[j], dA[i][k]))
+                    for l in range(3):
+                        if S[k][l]:
+                            e += S[k][l] * dot(dA[i][k], dA[j][l])
+                M[i][j] += e
+
     @cached_property
     def potential_gravity(self) -> sp.Expr:
         g0 = self.chain.gravity
@@ -264,6 +329,8 @@ class ChainModel:
         V = sp.Integer(0)
         for mass, pos, _ in self.positions():
             V += mass * (up.T * pos)[0, 0]
+        for b in self.body_maps():
+            V += b.mass * (up.T * b.p)[0, 0] + (up.T * b.A * b.h)[0, 0]
         return sp.expand(g0 * V)
 
     @cached_property
@@ -297,11 +364,11 @@ class ChainModel:
 
     # -- blocks --------------------------------------------------------------
     def depends_on(self, exprs, joint: sp.Symbol) -> bool:
-        pr = next(p for p in self.pairs if p.angle == joint)
+        pr = next((p for p in self.pairs if p.angle == joint), None)
         syms: set = set()
         for e in exprs:
             syms |= e.free_symbols
-        return bool({pr.c, pr.s, joint} & syms)
+        return bool((({pr.c, pr.s} if pr is not None else set()) | {joint}) & syms)
 
     @cached_property
     def blocks(self) -> tuple[list[Block], list[int]]:
@@ -433,7 +500,3 @@ class ChainModel:
 def _as_is(e: sp.Expr) -> sp.Expr:
     """No simplification (the caller normalises the whole matrix)."""
     return e
-
-
-def _axis(name: str) -> tuple[int, int, int]:
-    return {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1)}[name]
