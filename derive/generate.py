@@ -217,8 +217,18 @@ def specs(model: ChainModel, say: Callable[[str], None]) -> tuple[list[emit.Func
         groups.append([i - nj for i in uncoupled])
     groups = [g for g in groups if g]
     t0 = time.perf_counter()
-    M_full = model.M_full
-    say(f"  M(q) {n}x{n} in {time.perf_counter() - t0:.1f} s")
+    if model.factored:
+        # M(q) = G^T W G + diag(Ia): the velocity rows and their inertia, multiplied in CasADi
+        G, Wk, Ia = model.kinematic_factors
+        m_out: tuple = (("G", G), ("Wk", Wk), ("Ia", Ia))
+        m_post: tuple[str, ...] = ("out_M = ca.mtimes(out_G.T, ca.mtimes(out_Wk, out_G)) + out_Ia",)
+        say(
+            f"  M(q) {n}x{n} as G^T W G ({G.rows} velocity rows) in {time.perf_counter() - t0:.1f} s"
+        )
+    else:
+        M_full = model.M_full
+        m_out, m_post = (("M", M_full),), ()
+        say(f"  M(q) {n}x{n} in {time.perf_counter() - t0:.1f} s")
     t0 = time.perf_counter()
     g_full = model.g_full
     say(f"  g(q) in {time.perf_counter() - t0:.1f} s")
@@ -229,15 +239,18 @@ def specs(model: ChainModel, say: Callable[[str], None]) -> tuple[list[emit.Func
             "M_full",
             f"Inertia matrix M(q) of Eq. (1)-(2), {n}x{n}.",
             (inp_q, inp_p),
-            (("M", M_full),),
+            m_out,
+            post=m_post,
+            returns=(("M", "out_M", f"{n}x{n}"),) if m_post else None,
         ),
         emit.FunctionSpec(
             "h_full",
             "Centrifugal and Coriolis vector h(q, qdot) of Eq. (1)-(2): the Christoffel form "
             "d(M qd)/dq qd - 1/2 d(qd^T M qd)/dq, by CasADi AD of M(q).",
             (inp_q, inp_qd, inp_p),
-            (("M", M_full),),
-            post=(
+            m_out,
+            post=m_post
+            + (
                 "Mqd = ca.mtimes(out_M, qd)",
                 "out_h = ca.jtimes(Mqd, q, qd) - 0.5 * ca.gradient(ca.dot(qd, Mqd), q)",
             ),
@@ -286,8 +299,9 @@ def specs(model: ChainModel, say: Callable[[str], None]) -> tuple[list[emit.Func
             "Forward dynamics of Eq. (1)-(2): qdd = M(q)^-1 (L tau - h(q, qd) - dU/dq - g(q)), "
             "by a linear solve (no explicit inverse); tau: the joint torques [N m].",
             (inp_q, inp_qd, inp_tau, inp_p),
-            (("M", M_full), ("g", g_full), ("C", C)),
-            post=tuple(K_e)
+            (*m_out, ("g", g_full), ("C", C)),
+            post=m_post
+            + tuple(K_e)
             + (
                 f"e = q[{nj}:]",
                 "f = ca.gradient(0.5 * ca.dot(e, ca.mtimes(K_e, e)), q)",
@@ -303,8 +317,9 @@ def specs(model: ChainModel, say: Callable[[str], None]) -> tuple[list[emit.Func
             "Kinetic energy 1/2 qd^T M qd, elastic energy 1/2 e^T K(theta) e and gravity "
             "potential V(q) [J].",
             (inp_q, inp_qd, inp_p),
-            (("M", M_full), ("V", sp.Matrix([model.potential_gravity])), ("C", C)),
-            post=tuple(K_e)
+            (*m_out, ("V", sp.Matrix([model.potential_gravity])), ("C", C)),
+            post=m_post
+            + tuple(K_e)
             + (
                 f"e = q[{nj}:]",
                 "T = 0.5 * ca.dot(qd, ca.mtimes(out_M, qd))",

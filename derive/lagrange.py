@@ -182,6 +182,115 @@ class ChainModel:
         """The symbols ``c, s`` a joint angle enters through."""
         return {pr.angle: {pr.c, pr.s} for pr in self.pairs}
 
+    @property
+    def factored(self) -> bool:
+        """Whether ``M(q)`` is generated as its factors ``G^T W G + diag(Ia)`` (a chain with
+        bodies: their inertia makes the expanded entries of ``M(q)`` large)."""
+        return bool(self.chain.bodies)
+
+    @cached_property
+    def kinematics(self) -> tuple[trig.PolyForm, list[list], dict[tuple[int, int], object]]:
+        """``(pf, G, W)``: the velocity rows ``G`` and their inertia ``W`` in the ring.
+
+        Every point mass gives the three rows of its position's Jacobian, weight ``m``;
+        every body the twelve rows of ``[p, A]``'s Jacobian, weight its pseudo-inertia
+        ``[[m, h^T], [h, S]]`` (x) ``I3``; ``M(q) = G^T W G + diag(Ia)`` exactly.
+        """
+        masses = self.positions()
+        inertias = [self.chain.inertia(j) for j in self.desc.joints]
+        bodies = self.body_maps()
+        pf = self._polyform(
+            [m for m, _, _ in masses]
+            + [x for _, p, _ in masses for x in p]
+            + inertias
+            + [x for b in bodies for x in (*b.p, *b.A, *b.h, *b.S, b.mass)]
+        )
+        first = self.chain.first_joint_eliminated
+        axis = tuple(pf.poly(x) for x in unit_vector(self.chain.joint_axes[0])) if first else None
+
+        def jac(v: list) -> list[list]:
+            """3 rows (the components of ``v``), one column per coordinate."""
+            cols = []
+            for i, c in enumerate(self.q):
+                if i == 0 and axis is not None:
+                    a = axis
+                    cols.append([a[1] * v[2] - a[2] * v[1], a[2] * v[0] - a[0] * v[2],
+                                 a[0] * v[1] - a[1] * v[0]])  # fmt: skip
+                else:
+                    cols.append([pf.derivative(x, c) for x in v])
+            return [[cols[i][r] for i in range(len(self.q))] for r in range(3)]
+
+        G: list[list] = []
+        W: dict[tuple[int, int], object] = {}
+        for mass, pos, _ in masses:
+            r0 = len(G)
+            G += jac([pf.poly(x) for x in pos])
+            m = pf.poly(mass)
+            for d in range(3):
+                W[r0 + d, r0 + d] = m
+        for b in bodies:
+            r0 = len(G)
+            G += jac([pf.poly(x) for x in b.p])
+            for k in range(3):
+                G += jac([pf.poly(b.A[r, k]) for r in range(3)])
+            pseudo = [[b.mass, *b.h], *[[b.h[k], *b.S[k, :]] for k in range(3)]]
+            for u in range(4):
+                for w in range(4):
+                    x = pf.poly(pseudo[u][w])
+                    if x:
+                        for d in range(3):
+                            W[r0 + 3 * u + d, r0 + 3 * w + d] = x
+        return pf, G, W
+
+    def _M_from_kinematics(self, at_rest: bool) -> sp.Matrix:
+        """``G^T W G + diag(Ia)`` normalised in the ring; at rest: at ``e = 0``."""
+        pf, G, W = self.kinematics
+        n = len(self.q)
+        rows = G
+        if at_rest:
+            e_idx = [pf.gen[s] for s in self.elastic if s in pf.gen]
+
+            def rest(x):
+                kept = {m: c for m, c in x.iterterms() if not any(m[k] for k in e_idx)}
+                return pf.ring(kept) if kept else pf.ring.zero
+
+            rows = [[rest(x) for x in row] for row in G]
+        zero = pf.ring.zero
+        M = [[zero] * n for _ in range(n)]
+        by_row: dict[int, list[tuple[int, object]]] = {}
+        for (r, s_), w in W.items():
+            by_row.setdefault(r, []).append((s_, w))
+        for r, pairs in by_row.items():
+            live_r = [i for i in range(n) if rows[r][i]]
+            if not live_r:
+                continue
+            for s_, w in pairs:
+                live_s = [j for j in range(n) if rows[s_][j]]
+                for i in live_r:
+                    wi = w * rows[r][i]
+                    for j in live_s:
+                        if j >= i:  # (W is symmetric: the upper triangle holds every term)
+                            M[i][j] += wi * rows[s_][j]
+        for i, j in enumerate(self.desc.joints):
+            M[i][i] += pf.poly(self.chain.inertia(j))
+        out = sp.zeros(n, n)
+        for i in range(n):
+            for j in range(i, n):
+                if M[i][j]:
+                    out[i, j] = out[j, i] = pf.expr(pf.reduce(M[i][j]))
+        return out
+
+    @cached_property
+    def kinematic_factors(self) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+        """``(G, W, diag(Ia))`` of :attr:`kinematics` as SymPy matrices (``M = G^T W G + Ia``)."""
+        pf, G, W = self.kinematics
+        Gm = sp.Matrix([[pf.expr(pf.reduce(x)) if x else 0 for x in row] for row in G])
+        Wm = sp.zeros(len(G), len(G))
+        for (r, c), w in W.items():
+            Wm[r, c] = pf.expr(w)
+        Ia = sp.diag(*[self.chain.inertia(j) for j in self.desc.joints], *([0] * len(self.elastic)))
+        return Gm, Wm, Ia
+
     @cached_property
     def M_full(self) -> sp.Matrix:
         """Inertia matrix M(q), n x n."""
@@ -268,10 +377,13 @@ class ChainModel:
         for i, ia in enumerate(inertias):
             M[i][i] += pf.poly(ia)
         out = sp.zeros(n, n)
+        reduced = {}
         for i in range(n):
             for j in range(i, n):
                 if M[i][j]:
-                    out[i, j] = out[j, i] = pf.expr(pf.reduce(M[i][j]))
+                    reduced[i, j] = pf.reduce(M[i][j])
+                    out[i, j] = out[j, i] = pf.expr(reduced[i, j])
+        self._M_ring = (pf, reduced)
         return out
 
     def body_maps(self) -> list[BodyMass]:
@@ -356,7 +468,25 @@ class ChainModel:
     @cached_property
     def M_lin(self) -> sp.Matrix:
         """M(theta) = M(q) at e = 0."""
-        return self.M_full.xreplace(self.e_zero).applyfunc(self.simplify)
+        if self.factored:
+            try:
+                return self._M_from_kinematics(at_rest=True)
+            except ValueError:
+                pass
+        M = self.M_full
+        ring = getattr(self, "_M_ring", None)
+        if ring is None:
+            return M.xreplace(self.e_zero).applyfunc(self.simplify)
+        # in the ring: the terms free of the elastic coordinates (the same normal form)
+        pf, reduced = ring
+        e_idx = [pf.gen[s] for s in self.elastic if s in pf.gen]
+        n = len(self.q)
+        out = sp.zeros(n, n)
+        for (i, j), poly in reduced.items():
+            kept = {m: c for m, c in poly.iterterms() if not any(m[k] for k in e_idx)}
+            if kept:
+                out[i, j] = out[j, i] = pf.expr(pf.ring(kept))
+        return out
 
     @cached_property
     def g_lin(self) -> sp.Matrix:
@@ -446,7 +576,8 @@ class ChainModel:
 
     def check_decoupling(self) -> None:
         """Symmetry of M; the blocks of :attr:`blocks` decouple M and C_e exactly."""
-        if self.M_full != self.M_full.T:
+        M = self.M_lin if self.factored else self.M_full  # (G^T W G is symmetric as built)
+        if M != M.T:
             raise DescriptionError(f"{self.desc.name}: M is not symmetric (derivation error)")
         if self.compliance != self.compliance.T:
             raise DescriptionError(f"{self.desc.name}: the compliance is not symmetric")

@@ -121,20 +121,36 @@ class PolyForm:
         return self.ring.zero
 
     def reduce(self, p: PolyElement) -> PolyElement:
-        """The representative with every ``s_k`` of degree at most one."""
+        """The representative with every ``s_k`` of degree at most one.
+
+        Term by term: ``s^a = s^(a mod 2) (1 - c^2)^(a div 2)``, the binomial expansion
+        of the power written out on the exponents (no products of polynomials).
+        """
         if not any(m[i] >= 2 for m in p.itermonoms() for i, _, _ in self.pairs):
             return p
-        one = self.ring.one
-        out = self.ring.zero
-        for monom, coeff in p.iterterms():
-            m = list(monom)
-            factor = one
-            for i, _, c in self.pairs:
-                if m[i] >= 2:
-                    factor = factor * (one - c**2) ** (m[i] // 2)
-                    m[i] %= 2
-            out += self.ring({tuple(m): coeff}) * factor
-        return out
+        terms = dict(p.iterterms())
+        for i_s, i_c, _ in self.pairs:
+            if not any(m[i_s] >= 2 for m in terms):
+                continue
+            out: dict = {}
+            for monom, coeff in terms.items():
+                a = monom[i_s]
+                if a < 2:
+                    out[monom] = out.get(monom, 0) + coeff
+                    continue
+                half, rest = divmod(a, 2)
+                base = list(monom)
+                base[i_s] = rest
+                binom = 1
+                for k in range(half + 1):
+                    m = list(base)
+                    m[i_c] += 2 * k
+                    key = tuple(m)
+                    term = coeff * binom if k % 2 == 0 else -coeff * binom
+                    out[key] = out.get(key, 0) + term
+                    binom = binom * (half - k) // (k + 1)
+            terms = {m: v for m, v in out.items() if v}
+        return self.ring(terms) if terms else self.ring.zero
 
     def expr(self, p: PolyElement) -> sp.Expr:
         """The SymPy expression of a reduced ring element."""
