@@ -88,6 +88,7 @@ BRYSON_UNITS = {
     "de": "m/s",
     "u": "rad/s",
     "v": "rad/s^2",
+    "rotation": "rad",
 }
 #: The sensor kinds of a ``[sensors]`` spec (flexmodel.core.sensors checks the rest on load).
 _SENSOR_KINDS = ("coord", "rate", "strain", "torsion", "accel")

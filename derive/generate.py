@@ -50,7 +50,7 @@ def _axis(axis) -> str | tuple[float, ...]:
     return axis if isinstance(axis, str) else tuple(float(x) for x in axis)
 
 
-def _joint_entry(j) -> dict:
+def _joint_entry(j, explicit: set[str]) -> dict:
     """A joint's METADATA entry (the keys of the newer joints only where they are used, so
     that the modules of descriptions without them are unchanged)."""
     entry = {
@@ -62,7 +62,11 @@ def _joint_entry(j) -> dict:
     if j.type != "revolute":
         entry["type"] = j.type
     if j.stiffness is not None:
-        entry.update(stiffness=_str(j.stiffness), damping=_str(j.damping), deflection=j.deflection)
+        entry.update(
+            stiffness=_str(j.stiffness),
+            damping=_str(j.damping),
+            deflection=j.deflection if j.name in explicit else None,
+        )
     return entry
 
 
@@ -122,7 +126,10 @@ def metadata(model: ChainModel, blocks: list[Block], uncoupled: list[int]) -> di
         "description_sha256": desc.sha256,
         "generator": GENERATOR_VERSION,
         "gravity": _str(desc.gravity),
-        "joints": tuple(_joint_entry(j) for j in desc.joints),
+        "joints": tuple(
+            _joint_entry(j, {sp_.joint for sp_ in ch.springs if sp_.symbol is not None})
+            for j in desc.joints
+        ),
         "links": tuple(
             {
                 "name": lk.name,

@@ -56,6 +56,12 @@ class ChainModel:
         self.p = [ch.params[p.name] for p in desc.parameters]
         self.joints = list(ch.joints)
         self.notes: list[str] = []
+        for spr in ch.springs:
+            if spr.symbol is None:
+                self.notes.append(
+                    f"joint {spr.joint}: its elastic deflection is condensed (no inertia between "
+                    "it and the next flexible link: the two springs act in series)"
+                )
         self._setup_coordinates()
         if not self.elastic:
             raise DescriptionError(

@@ -154,7 +154,10 @@ def test_a_partial_table_replaces_only_its_keys(tmp_path):
         ("e = -1.0", r"\[bryson\] e must be a positive finite number \[m\], got -1.0"),
         ("de = 'fast'", r"\[bryson\] de must be a positive finite number \[m/s\]"),
         ("theta = 0", r"\[bryson\] theta must be a positive finite number \[rad\], got 0"),
-        ("x = 1.0", r"\[bryson\]: unknown key 'x' \(allowed: de, dtheta, e, theta, u, v\)"),
+        (
+            "x = 1.0",
+            r"\[bryson\]: unknown key 'x' \(allowed: de, dtheta, e, rotation, theta, u, v\)",
+        ),
         ("v = inf", r"\[bryson\] v must be a positive finite number \[rad/s\^2\], got inf"),
     ],
 )

@@ -18,6 +18,11 @@ de        m/s       ``e`` of the coordinate times the subsystem's lowest
                     subsystem and parameter values)
 u         rad/s     1.0, every velocity command
 v         rad/s^2   10.0, every command rate
+rotation  rad       :data:`ROTATION_SCALE` (0.01 rad), every elastic coordinate
+                    that is an angle (a body's node rotation, an elastic
+                    joint's deflection; an elastic prismatic joint's
+                    deflection takes ``e`` or :data:`PRISMATIC_DEFLECTION_SCALE`);
+                    its rate scale is it times the lowest clamped frequency
 ========  ========  ==========================================================
 
 A description's ``[bryson]`` table (docs/robots.md) replaces any of them for
@@ -58,6 +63,8 @@ __all__ = [
     "bryson_scales",
     "default_weights",
     "link_lengths",
+    "ROTATION_SCALE",
+    "PRISMATIC_DEFLECTION_SCALE",
     "deflection_report",
     "warn_large_deflection",
 ]
@@ -74,7 +81,13 @@ BRYSON_UNITS = {
     "de": "m/s",
     "u": "rad/s",
     "v": "rad/s^2",
+    "rotation": "rad",
 }
+#: The default scale of an elastic coordinate that is an angle (the rotation of a node that
+#: carries a body, the deflection of an elastic revolute joint) [rad], and of an elastic
+#: prismatic joint's deflection [m].
+ROTATION_SCALE = 0.01
+PRISMATIC_DEFLECTION_SCALE = 0.001
 #: The default elastic-deflection scale, as a fraction of the link's length.
 DEFLECTION_FRACTION = 0.01
 #: The small-deflection range of the model: a link's own deflection (relative
@@ -110,7 +123,11 @@ class Weights:
 
 
 def link_lengths(sub: Subsystem, params: Parameters | None = None) -> dict[str, float]:
-    """The length [m] of the link of each elastic coordinate of ``sub``.
+    """The length [m] of the link of each elastic translation of ``sub``.
+
+    The translations of a link's nodes (unit m) only: a node's rotation and an elastic
+    joint's deflection are not lengths along a link (:func:`bryson_scales` gives them
+    :data:`ROTATION_SCALE` and :data:`PRISMATIC_DEFLECTION_SCALE`).
 
     Parameters
     ----------
@@ -122,7 +139,7 @@ def link_lengths(sub: Subsystem, params: Parameters | None = None) -> dict[str, 
     Returns
     -------
     dict of str to float
-        ``{coordinate: length of its link [m]}``, the elastic coordinates in order.
+        ``{coordinate: length of its link [m]}``, the elastic translations in order.
     """
     model = sub.model
     par = model.Params() if params is None else params
@@ -130,6 +147,8 @@ def link_lengths(sub: Subsystem, params: Parameters | None = None) -> dict[str, 
     lengths = {}
     for c in sub.coordinates[sub.n_joints :]:
         info = model.metadata.coordinate(c)
+        if info.link is None or info.unit != "m":
+            continue
         link = next(k for k in model.metadata.links if k.name == info.link)
         lengths[c] = float(values[link.length]) if link.length in values else float(link.length)
     return lengths
@@ -216,14 +235,19 @@ def bryson_scales(
     given.update(_check_overrides(overrides or {}))
     nj, m = sub.n_joints, sub.n_elastic
     out = {k: np.full(nj, given.get(k, v)) for k, v in _JOINT_DEFAULTS.items()}
-    lengths = np.array(list(link_lengths(sub, params).values()))
-    e = np.full(m, given["e"]) if "e" in given else DEFLECTION_FRACTION * lengths
-    if "de" in given:
-        de = np.full(m, given["de"])
-    elif m:
-        de = e * _reference_frequency(sub, params)
-    else:
-        de = np.zeros(0)
+    lengths = link_lengths(sub, params)
+    e = np.empty(m)
+    for i, c in enumerate(sub.coordinates[sub.n_joints :]):
+        if c in lengths:
+            e[i] = given["e"] if "e" in given else DEFLECTION_FRACTION * lengths[c]
+        elif sub.model.metadata.coordinate(c).unit == "rad":
+            e[i] = given.get("rotation", ROTATION_SCALE)
+        else:  # an elastic prismatic joint's deflection
+            e[i] = given.get("e", PRISMATIC_DEFLECTION_SCALE)
+    de = e * _reference_frequency(sub, params) if m else np.zeros(0)
+    if "de" in given:  # [m/s]: the rates of the elastic coordinates that are lengths
+        angles = [sub.model.metadata.coordinate(c).unit == "rad" for c in sub.coordinates[nj:]]
+        de = np.where(angles, de, given["de"])
     out["e"], out["de"] = e, de
     return out
 
@@ -326,12 +350,14 @@ def deflection_report(
     """
     d = np.asarray(deflections, dtype=float)
     lengths = link_lengths(sub, params)
-    if d.ndim != 2 or d.shape[1] != len(lengths):
+    names = list(sub.coordinates[sub.n_joints :])
+    if d.ndim != 2 or d.shape[1] != len(names):
         raise ConfigurationError(
-            f"deflections must have one column per elastic coordinate ({len(lengths)}), "
+            f"deflections must have one column per elastic coordinate ({len(names)}), "
             f"got shape {d.shape}"
         )
-    own = d @ _own_deflections(sub).T
+    keep = [names.index(c) for c in lengths]
+    own = (d @ _own_deflections(sub).T)[:, keep]
     peak = np.max(np.abs(own), axis=0) if own.shape[0] else np.zeros(own.shape[1])
     return {
         c: {

@@ -57,27 +57,47 @@ def _strings(value: Any, key: str, where: str) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class JointInfo:
-    """A revolute joint: its name, its axis, and its actuator inertia and servo gain.
+    """A joint: its name, its axis, its actuator inertia and servo gain, its type and spring.
 
-    ``inertia`` and ``servo_gain`` are parameter names, numbers, or ``None``
-    (no actuator model given in the description).
+    ``inertia``, ``servo_gain``, ``stiffness`` and ``damping`` are parameter names,
+    numbers, or ``None`` (not given in the description).
 
     Parameters
     ----------
     name : str
         The joint's name (``theta1``).
-    axis : str
-        Its rotation axis in its frame (``"z"``).
+    axis : str or tuple of float
+        Its axis in its frame: ``"x"``, ``"y"``, ``"z"`` or a vector.
     inertia : str, float or None
-        The link-side actuator inertia: a parameter name or a value [kg m^2].
+        The link-side actuator inertia: a parameter name or a value [kg m^2; kg, prismatic].
     servo_gain : str, float or None
-        The velocity servo's gain Lambda of Eq. (12): a parameter name or a value [N m s/rad].
+        The velocity servo's gain Lambda of Eq. (12): a parameter name or a value
+        [N m s/rad; N s/m, prismatic].
+    type : {"revolute", "prismatic"}
+        A rotation (coordinate in rad) or a translation (in m) along the axis.
+    stiffness : str, float or None
+        An elastic joint's stiffness [N m/rad; N/m] (None: rigid).
+    damping : str, float or None
+        Its damping [N m s/rad; N s/m].
+    deflection : str or None
+        The elastic coordinate of its deflection (the link side is the joint's coordinate
+        plus it), or None (rigid; or condensed, when no inertia lies between the joint and
+        the next flexible link: ``notes`` says so).
     """
 
     name: str
-    axis: str
+    axis: str | tuple[float, ...]
     inertia: str | float | None
     servo_gain: str | float | None
+    type: str = "revolute"
+    stiffness: str | float | None = None
+    damping: str | float | None = None
+    deflection: str | None = None
+
+    @property
+    def unit(self) -> str:
+        """The unit of the joint's coordinate: ``"rad"`` or ``"m"``."""
+        return "m" if self.type == "prismatic" else "rad"
 
 
 @dataclass(frozen=True)
@@ -134,6 +154,9 @@ class CoordinateInfo:
         The chain coordinate it stands for, where a description renames one.
     definition : str, optional
         Its definition in the chain's coordinates [m].
+    joint : str, optional
+        The elastic joint whose deflection it is (``direction`` ``"deflection"``; a node's
+        rotations have ``direction`` ``"rx"``, ``"ry"``, ``"rz"`` and unit rad).
     """
 
     name: str
@@ -146,6 +169,7 @@ class CoordinateInfo:
     mass: str | None = None
     replaces: str | None = None
     definition: str | None = None
+    joint: str | None = None
 
 
 @dataclass(frozen=True)
@@ -350,7 +374,16 @@ def read_metadata(table: Any, where: str) -> ModelMetadata:
     seq = (tuple, list)
     try:
         joints = tuple(
-            JointInfo(str(j["name"]), str(j["axis"]), j.get("inertia"), j.get("servo_gain"))
+            JointInfo(
+                str(j["name"]),
+                j["axis"] if isinstance(j["axis"], str) else tuple(float(x) for x in j["axis"]),
+                j.get("inertia"),
+                j.get("servo_gain"),
+                str(j.get("type", "revolute")),
+                j.get("stiffness"),
+                j.get("damping"),
+                j.get("deflection"),
+            )
             for j in _get(table, "joints", seq, where)
         )
         links = tuple(
@@ -369,6 +402,7 @@ def read_metadata(table: Any, where: str) -> ModelMetadata:
                 mass=c.get("mass"),
                 replaces=c.get("replaces"),
                 definition=c.get("definition"),
+                joint=c.get("joint"),
             )  # fmt: skip
             for c in _get(table, "coordinates", seq, where)
         )

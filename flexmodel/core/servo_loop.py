@@ -63,7 +63,7 @@ def servo_loop_function(sub: Subsystem) -> ca.Function:
     L = ca.SX(sub.L)
     Lam = ca.diag(sub.servo_gains(p))
     b = sub.blocks(theta, p)
-    D22 = sub.damping_matrix(b["M22"], b["K22"])
+    D22 = sub.damping_matrix(b["M22"], b["K22"], p)
     D = L @ Lam @ L.T + ca.diagcat(ca.SX(nj, nj), D22)
     Minv = ca.inv_minor(M) if nq <= 4 else ca.inv(M)
     A = ca.blockcat([[ca.SX(nq, nq), ca.SX.eye(nq)], [-Minv @ K, -Minv @ D]])

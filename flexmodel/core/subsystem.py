@@ -201,6 +201,40 @@ class Subsystem:
         """
         return self.model.servo_gains(self.joints, p)
 
+    def joint_damping(self, p: Any) -> Any:
+        """The dampers of the elastic joints: a diagonal on their deflections, m x m.
+
+        The ``damping`` of each elastic joint whose deflection is one of this subsystem's
+        elastic coordinates (docs/robots.md); zero elsewhere.
+
+        Parameters
+        ----------
+        p : casadi.SX, casadi.MX or ndarray
+            The parameter vector (METADATA order, SI units).
+
+        Returns
+        -------
+        casadi.SX or ndarray
+            The damping matrix [N m s/rad; N s/m] (zero without damped joints).
+        """
+        names = self.model.Params.NAMES
+        elastic = list(self.coordinates[self.n_joints :])
+        m = len(elastic)
+        entries = []
+        for j in self.model.metadata.joints:
+            if j.deflection in elastic and j.damping is not None:
+                c = p[names.index(j.damping)] if isinstance(j.damping, str) else float(j.damping)
+                entries.append((elastic.index(j.deflection), c))
+        if isinstance(p, (ca.SX, ca.MX)):
+            D = ca.SX(m, m) if isinstance(p, ca.SX) else ca.MX(m, m)
+            for i, c in entries:
+                D[i, i] = c
+            return D
+        out = np.zeros((m, m))
+        for i, c in entries:
+            out[i, i] = float(c)
+        return out
+
     # -- symbolic blocks -----------------------------------------------------
     def blocks(self, theta: Any, p: Any) -> dict[str, Any]:
         """M11, M12, M22, K22, S = (M^-1)_22, P = (M^-1)_21 of Eq. (7)-(8).
@@ -299,8 +333,11 @@ class Subsystem:
         P = -S @ M12.T @ M11inv
         return {"M11": M11, "M12": M12, "M22": M22, "K22": K[nj:, nj:], "S": S, "P": P}
 
-    def damping_matrix(self, M22: Any, K22: Any) -> Any:
-        """Modal damping D22 = 2 zeta M22 sqrtm(M22^-1 K22) (SX; m <= 2 when zeta > 0).
+    def damping_matrix(self, M22: Any, K22: Any, p: Any = None) -> Any:
+        """D22: modal damping 2 zeta M22 sqrtm(M22^-1 K22) plus the elastic joints' dampers.
+
+        The modal part in SX needs m <= 2 when zeta > 0; the joints' dampers
+        (:meth:`joint_damping`) are added when ``p`` is given.
 
         Parameters
         ----------
@@ -308,20 +345,25 @@ class Subsystem:
             The elastic block of the mass matrix [kg].
         K22 : casadi.SX
             The elastic block of the stiffness matrix [N/m].
+        p : casadi.SX, optional
+            The parameter vector, for the joints' dampers.
 
         Returns
         -------
         casadi.SX
-            The damping matrix D22 [N s/m] (zero without a damping ratio).
+            The damping matrix D22 [N s/m] (zero without a damping ratio or dampers).
 
         Raises
         ------
         ConfigurationError
             With a damping ratio and more than two elastic coordinates (use :meth:`matrices`).
         """
-        if self.damping_ratio == 0:
-            return ca.SX(self.n_elastic, self.n_elastic)
-        return 2 * self.damping_ratio * M22 @ _sqrtm_small(ca.solve(M22, K22))
+        D = (
+            ca.SX(self.n_elastic, self.n_elastic)
+            if self.damping_ratio == 0
+            else 2 * self.damping_ratio * M22 @ _sqrtm_small(ca.solve(M22, K22))
+        )
+        return D if p is None else D + self.joint_damping(p)
 
     @cached_property
     def state_space(self) -> ca.Function:
@@ -330,7 +372,7 @@ class Subsystem:
         p = ca.SX.sym("p", len(self.model.Params.NAMES))
         b = self.blocks(theta, p)
         m = self.n_elastic
-        D22 = self.damping_matrix(b["M22"], b["K22"])
+        D22 = self.damping_matrix(b["M22"], b["K22"], p)
         A = ca.blockcat([[-b["S"] @ D22, -b["S"] @ b["K22"]], [ca.SX.eye(m), ca.SX(m, m)]])
         B = ca.vertcat(b["P"], ca.SX(m, self.n_joints))
         return ca.Function(
@@ -444,6 +486,7 @@ class Subsystem:
 
                 lam, phi = scipy.linalg.eigh(out["K22"], M22)
                 D22 = M22 @ phi @ np.diag(2 * self.damping_ratio * np.sqrt(lam)) @ phi.T @ M22
+            D22 = D22 + self.joint_damping(p)
             out["A"] = np.block([[-S @ D22, -S @ out["K22"]], [np.eye(m), np.zeros((m, m))]])
             out["B"] = np.vstack([out["P"], np.zeros((m, nj))])
         out["Y"] = np.array(self.Y(theta, p))

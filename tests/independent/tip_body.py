@@ -71,9 +71,9 @@ __all__ = [
     "characteristic_hub_closed_form",
 ]
 
-_RTOL_ROUTES = 1e-8      # agreement demanded between two routes inside a function
-_SCAN_STEP = 0.005       # scan step in lam (uniform part) / relative step (geometric part)
-_SERIES_BELOW = 1.0      # use Taylor series of cancelling combinations below this lam
+_RTOL_ROUTES = 1e-8  # agreement demanded between two routes inside a function
+_SCAN_STEP = 0.005  # scan step in lam (uniform part) / relative step (geometric part)
+_SERIES_BELOW = 1.0  # use Taylor series of cancelling combinations below this lam
 
 
 # ==========================================================================
@@ -168,7 +168,9 @@ def _omegas_qz(K, M, n_rigid=0, inf_ratio=1e12):
     if n_rigid:
         rigid, lam = lam[:n_rigid], lam[n_rigid:]
         if np.any(np.abs(rigid) > 1e-10 * top):
-            raise AssertionError(f"expected {n_rigid} rigid mode(s), got eigenvalues {rigid} (largest {top})")
+            raise AssertionError(
+                f"expected {n_rigid} rigid mode(s), got eigenvalues {rigid} (largest {top})"
+            )
     if np.any(lam < -1e-10 * top):
         raise AssertionError(f"negative omega^2: {lam}")
     lam = np.clip(lam, 0.0, None)
@@ -284,7 +286,9 @@ def massless_cantilever_tip_body(EI, l, m, c, J):
     b = EI / l**3 * (12.0 * J + 4.0 * m * (l * l + 3.0 * l * c + 3.0 * c * c))
     d = 12.0 * EI * EI / l**4
     route2 = _quadratic_omegas(a, b, d)
-    _assert_same_omegas(route1, route2, "massless_cantilever_tip_body QZ vs closed form", atol_sq=1e-12)
+    _assert_same_omegas(
+        route1, route2, "massless_cantilever_tip_body QZ vs closed form", atol_sq=1e-12
+    )
     return route2
 
 
@@ -368,15 +372,28 @@ def massless_cantilever_tip_body_hub(EI, l, m, c, J, J_hub, hub_radius=0.0):
     if T <= 0.0:
         return np.array([np.inf, np.inf])
     a = m * J * J_hub / T
-    b = EI / (l**3 * T) * (12.0 * (J_hub * (m * c * c + J) + m * J * L0 * L0)
-                           + 4.0 * l * l * m * (J_hub + J) + 12.0 * l * m * (c * J_hub - L0 * J))
+    b = (
+        EI
+        / (l**3 * T)
+        * (
+            12.0 * (J_hub * (m * c * c + J) + m * J * L0 * L0)
+            + 4.0 * l * l * m * (J_hub + J)
+            + 12.0 * l * m * (c * J_hub - L0 * J)
+        )
+    )
     d0 = 12.0 * EI * EI / l**4
     if b <= 0.0:
         return np.array([np.inf, np.inf])
     route2 = _quadratic_omegas(a, b, d0)
     route1 = _omegas_qz(K, M, n_rigid=1)
-    _assert_same_omegas(route1, route2, "massless_cantilever_tip_body_hub QZ vs condensed closed form",
-                        rtol=1e-7, atol_sq=1e-10, huge=1e5)
+    _assert_same_omegas(
+        route1,
+        route2,
+        "massless_cantilever_tip_body_hub QZ vs condensed closed form",
+        rtol=1e-7,
+        atol_sq=1e-10,
+        huge=1e5,
+    )
     return route2
 
 
@@ -495,8 +512,14 @@ def characteristic_closed_form(lam, mu, gamma, iota):
     ch = np.cosh(lam)
     th = np.tanh(lam)
     cs, sn = np.cos(lam), np.sin(lam)
-    return (1.0 / ch + cs - p * _sc_minus_cs(lam) / ch - s * (cs * th + sn)
-            - 2.0 * q * sn * th + r * _one_minus_cch(lam) / ch)
+    return (
+        1.0 / ch
+        + cs
+        - p * _sc_minus_cs(lam) / ch
+        - s * (cs * th + sn)
+        - 2.0 * q * sn * th
+        + r * _one_minus_cch(lam) / ch
+    )
 
 
 def characteristic_hub_closed_form(lam, mu, gamma, iota, eta):
@@ -513,8 +536,12 @@ def characteristic_hub_closed_form(lam, mu, gamma, iota, eta):
     th = np.tanh(lam)
     cs, sn = np.cos(lam), np.sin(lam)
     Fc = characteristic_closed_form(lam, mu, gamma, iota)
-    Gc = (-(1.0 - r) * _sc_minus_cs(lam) / np.cosh(lam) - 2.0 * s * cs
-          - 2.0 * q * (sn + cs * th) - 2.0 * p * sn * th)
+    Gc = (
+        -(1.0 - r) * _sc_minus_cs(lam) / np.cosh(lam)
+        - 2.0 * s * cs
+        - 2.0 * q * (sn + cs * th)
+        - 2.0 * p * sn * th
+    )
     if math.isinf(eta):
         return -Fc
     k = eta * lam**3
@@ -566,8 +593,14 @@ def _scan_roots(func, n, lam_lo, step=_SCAN_STEP):
             if fa == 0.0:
                 root = a
             elif fa * fb < 0.0:
-                root = brentq(lambda x: float(func(np.array([x]))[0]), a, b,
-                              xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=300)
+                root = brentq(
+                    lambda x: float(func(np.array([x]))[0]),
+                    a,
+                    b,
+                    xtol=1e-15,
+                    rtol=4 * np.finfo(float).eps,
+                    maxiter=300,
+                )
             else:
                 continue
             if not found or root - found[-1] > 1e-10 * max(1.0, root):
@@ -615,7 +648,9 @@ def euler_bernoulli_tip_body_beta_l(mu, gamma, iota, n_modes, step=_SCAN_STEP):
     lo = 0.95 * _dunkerley_lower_bound(mu, gamma, iota)
     r1 = _scan_roots(lambda x: _det_bounded(x, mu, gamma, iota), n_modes, lo, step)
     r2 = _scan_roots(lambda x: characteristic_closed_form(x, mu, gamma, iota), n_modes, lo, step)
-    _assert_same_omegas(r1, r2, "euler_bernoulli_tip_body: 4x4 determinant vs closed form", rtol=1e-9)
+    _assert_same_omegas(
+        r1, r2, "euler_bernoulli_tip_body: 4x4 determinant vs closed form", rtol=1e-9
+    )
     return r1
 
 
@@ -665,8 +700,12 @@ def euler_bernoulli_tip_body_hub_beta_l(mu, gamma, iota, eta, n_modes, step=_SCA
     gamma = float(gamma)
     lo = 0.95 * _dunkerley_lower_bound(mu, gamma, iota)
     r1 = _scan_roots(lambda x: _det_bounded(x, mu, gamma, iota, eta), n_modes, lo, step)
-    r2 = _scan_roots(lambda x: characteristic_hub_closed_form(x, mu, gamma, iota, eta), n_modes, lo, step)
-    _assert_same_omegas(r1, r2, "euler_bernoulli_tip_body_hub: 4x4 determinant vs closed form", rtol=1e-9)
+    r2 = _scan_roots(
+        lambda x: characteristic_hub_closed_form(x, mu, gamma, iota, eta), n_modes, lo, step
+    )
+    _assert_same_omegas(
+        r1, r2, "euler_bernoulli_tip_body_hub: 4x4 determinant vs closed form", rtol=1e-9
+    )
     return r1
 
 
@@ -682,7 +721,9 @@ def euler_bernoulli_tip_body_hub(EI, rho, l, m, c, J, J_hub, n_modes, step=_SCAN
     """
     EI, rho, l = _pos("EI", EI), _pos("rho", rho), _pos("l", l)
     eta = float(J_hub) / (rho * l**3)
-    lam = euler_bernoulli_tip_body_hub_beta_l(m / (rho * l), c / l, J / (rho * l**3), eta, n_modes, step)
+    lam = euler_bernoulli_tip_body_hub_beta_l(
+        m / (rho * l), c / l, J / (rho * l**3), eta, n_modes, step
+    )
     return lam**2 * math.sqrt(EI / (rho * l**4))
 
 
@@ -774,18 +815,32 @@ def elastic_joint_flexible_link(k, J_m, J_body, EI, l, m, c, J):
     Mee, Kee = M[1:, 1:], K[1:, 1:]
     clamped2 = _omegas_flex(Kee, Mee)
     clamped1 = _omegas_qz(Kee, Mee)
-    _assert_same_omegas(clamped1, clamped2, "elastic_joint_flexible_link clamped: QZ vs eigh", rtol=1e-7,
-                        atol_sq=1e-10, huge=1e5)
+    _assert_same_omegas(
+        clamped1,
+        clamped2,
+        "elastic_joint_flexible_link clamped: QZ vs eigh",
+        rtol=1e-7,
+        atol_sq=1e-10,
+        huge=1e5,
+    )
     if float(J_m) == 0.0:
         # massless motor: the spring's motor end is force-free -> the spring carries no torque
-        free2 = np.sort(np.concatenate([massless_cantilever_tip_body_hub(EI, l, m, c, J, J_body), [np.inf]]))
+        free2 = np.sort(
+            np.concatenate([massless_cantilever_tip_body_hub(EI, l, m, c, J, J_body), [np.inf]])
+        )
         return clamped2, free2
     Mmm = M[0, 0]
     Mc = Mee - np.outer(M[1:, 0], M[0, 1:]) / Mmm
     free2 = _omegas_flex(Kee, Mc)
     free1 = _omegas_qz(K, M, n_rigid=1)
-    _assert_same_omegas(free1, free2, "elastic_joint_flexible_link free: QZ vs condensed eigh", rtol=1e-7,
-                        atol_sq=1e-10, huge=1e5)
+    _assert_same_omegas(
+        free1,
+        free2,
+        "elastic_joint_flexible_link free: QZ vs condensed eigh",
+        rtol=1e-7,
+        atol_sq=1e-10,
+        huge=1e5,
+    )
     return clamped2, free2
 
 
@@ -830,23 +885,28 @@ def _kinematic_hub_M(l, m, c, J, J_hub, r=0.0):
     """Mass matrix of model 2 from the exact nonlinear planar kinematics of two point masses."""
     pts = []
     for mi, hh in _body_points(m, J):
+
         def pos(q, hh=hh):
             th, w, ph = q
             local = np.array([r + l, w]) + _rot(ph) @ np.array([c, hh])
             return _rot(th) @ local
+
         pts.append((pos, mi))
-    return _kinematic_mass_matrix([p for p, _ in pts], [mi for _, mi in pts], 3,
-                                  np.diag([J_hub, 0.0, 0.0]))
+    return _kinematic_mass_matrix(
+        [p for p, _ in pts], [mi for _, mi in pts], 3, np.diag([J_hub, 0.0, 0.0])
+    )
 
 
 def _kinematic_joint_M(J_m, J_body, l, m, c, J):
     """Mass matrix of model 6 from the exact nonlinear planar kinematics of two point masses."""
     pts = []
     for mi, hh in _body_points(m, J):
+
         def pos(q, hh=hh):
             thm, de, w, ph = q
             local = np.array([l, w]) + _rot(ph) @ np.array([c, hh])
             return _rot(thm + de) @ local
+
         pts.append((pos, mi))
     M = _kinematic_mass_matrix([p for p, _ in pts], [mi for _, mi in pts], 4)
     M[0, 0] += J_m
@@ -865,10 +925,31 @@ def _fe_frequencies(EI, rho, l, m, c, J, J_hub=None, n_el=100, n_modes=4):
     Hub (absolute displacement): w0 = 0, th0 = hub angle with J_hub added to it.
     """
     h = l / n_el
-    Ke = EI / h**3 * np.array([[12, 6 * h, -12, 6 * h], [6 * h, 4 * h * h, -6 * h, 2 * h * h],
-                               [-12, -6 * h, 12, -6 * h], [6 * h, 2 * h * h, -6 * h, 4 * h * h]])
-    Me = rho * h / 420 * np.array([[156, 22 * h, 54, -13 * h], [22 * h, 4 * h * h, 13 * h, -3 * h * h],
-                                   [54, 13 * h, 156, -22 * h], [-13 * h, -3 * h * h, -22 * h, 4 * h * h]])
+    Ke = (
+        EI
+        / h**3
+        * np.array(
+            [
+                [12, 6 * h, -12, 6 * h],
+                [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+                [-12, -6 * h, 12, -6 * h],
+                [6 * h, 2 * h * h, -6 * h, 4 * h * h],
+            ]
+        )
+    )
+    Me = (
+        rho
+        * h
+        / 420
+        * np.array(
+            [
+                [156, 22 * h, 54, -13 * h],
+                [22 * h, 4 * h * h, 13 * h, -3 * h * h],
+                [54, 13 * h, 156, -22 * h],
+                [-13 * h, -3 * h * h, -22 * h, 4 * h * h],
+            ]
+        )
+    )
     nd = 2 * (n_el + 1)
     K = np.zeros((nd, nd))
     M = np.zeros((nd, nd))
@@ -889,21 +970,22 @@ def _fe_frequencies(EI, rho, l, m, c, J, J_hub=None, n_el=100, n_modes=4):
     sigma = EI / (rho * l**4)
     Kk, Mk = K[np.ix_(keep, keep)], M[np.ix_(keep, keep)]
     nk = len(keep)
-    nu = sla.eigh(Mk, Kk + sigma * Mk, eigvals_only=True,
-                  subset_by_index=[nk - (n_modes + n_rigid), nk - 1])[::-1]
+    nu = sla.eigh(
+        Mk, Kk + sigma * Mk, eigvals_only=True, subset_by_index=[nk - (n_modes + n_rigid), nk - 1]
+    )[::-1]
     om2 = 1.0 / nu - sigma
     return np.sqrt(np.clip(om2[n_rigid:], 0, None))
 
 
 def _classical_tip_mass_roots(mu, n):
     """Roots of 1 + cos cosh + mu lam (cos sinh - sin cosh) = 0 (scaled by 1/cosh)."""
-    f = lambda x: (1 / np.cosh(x) + np.cos(x) - mu * x * _sc_minus_cs(x) / np.cosh(x))
+    f = lambda x: 1 / np.cosh(x) + np.cos(x) - mu * x * _sc_minus_cs(x) / np.cosh(x)
     return _scan_roots(f, n, 0.9 * (1 / (1 / 12 + mu / 3)) ** 0.25)
 
 
 def _classical_tip_inertia_roots(iota, n):
     """Roots of 1 + cos cosh - iota lam^3 (cos sinh + sin cosh) = 0 (scaled by 1/cosh)."""
-    f = lambda x: (1 / np.cosh(x) + np.cos(x) - iota * x**3 * (np.cos(x) * np.tanh(x) + np.sin(x)))
+    f = lambda x: 1 / np.cosh(x) + np.cos(x) - iota * x**3 * (np.cos(x) * np.tanh(x) + np.sin(x))
     return _scan_roots(f, n, 0.9 * (1 / (1 / 12 + iota)) ** 0.25)
 
 
@@ -963,8 +1045,14 @@ def _selfcheck(verbose=True):
             print(f"{flag} {disc:10.3e} (tol {tol:.0e})  {name}")
 
     EI, l, rho = 2.3, 0.7, 0.9
-    bodies = [(0.8, 0.1, 0.02), (0.8, -0.25, 0.02), (1.3, 0.0, 0.0), (0.0, 0.3, 0.05), (0.5, 0.4, 0.0),
-              (2.0, -0.35, 2.0 / 12 * 0.7**2)]  # last: near-degenerate (K ~ M) body
+    bodies = [
+        (0.8, 0.1, 0.02),
+        (0.8, -0.25, 0.02),
+        (1.3, 0.0, 0.0),
+        (0.0, 0.3, 0.05),
+        (0.5, 0.4, 0.0),
+        (2.0, -0.35, 2.0 / 12 * 0.7**2),
+    ]  # last: near-degenerate (K ~ M) body
 
     # ---- model 1 -----------------------------------------------------------
     for m, c, J in bodies:
@@ -975,104 +1063,189 @@ def _selfcheck(verbose=True):
         check(f"1: flexibility route m={m} c={c} J={J}", _rel(w, wf), 1e-9)
     m, c = 0.8, 0.15
     w = massless_cantilever_tip_body(EI, l, m, c, 0.0)
-    check("1: J=0 -> omega^2 = 3EI/(m l (l^2+3lc+3c^2)), 2nd inf",
-          _rel(w, [math.sqrt(3 * EI / (m * l * (l * l + 3 * l * c + 3 * c * c))), np.inf]), 1e-12)
+    check(
+        "1: J=0 -> omega^2 = 3EI/(m l (l^2+3lc+3c^2)), 2nd inf",
+        _rel(w, [math.sqrt(3 * EI / (m * l * (l * l + 3 * l * c + 3 * c * c))), np.inf]),
+        1e-12,
+    )
     m = 2.0
     w = massless_cantilever_tip_body(EI, l, m, -l / 2, m * l * l / 12)
-    check("1: body with M = (m/12) K l^3/EI (c = -l/2, J = m l^2/12): double root 12EI/(m l^3)",
-          _rel(w, [math.sqrt(12 * EI / (m * l**3))] * 2), 1e-7)
+    check(
+        "1: body with M = (m/12) K l^3/EI (c = -l/2, J = m l^2/12): double root 12EI/(m l^3)",
+        _rel(w, [math.sqrt(12 * EI / (m * l**3))] * 2),
+        1e-7,
+    )
     w = massless_cantilever_tip_body(EI, l, 0.0, 0.2, 0.03)
-    check("1: m=0 -> omega^2 = EI/(J l), 2nd inf", _rel(w, [math.sqrt(EI / (0.03 * l)), np.inf]), 1e-12)
+    check(
+        "1: m=0 -> omega^2 = EI/(J l), 2nd inf",
+        _rel(w, [math.sqrt(EI / (0.03 * l)), np.inf]),
+        1e-12,
+    )
 
     # ---- model 2 -----------------------------------------------------------
     for m, c, J in bodies:
         if m > 0 and J > 0:
             for r in (0.0, 0.12):
-                Ma, _ = massless_cantilever_tip_body_hub_matrices(EI, l, m, c, J, 0.37, hub_radius=r)
+                Ma, _ = massless_cantilever_tip_body_hub_matrices(
+                    EI, l, m, c, J, 0.37, hub_radius=r
+                )
                 Mk = _kinematic_hub_M(l, m, c, J, 0.37, r)
-                check(f"2: M vs exact point-mass kinematics m={m} c={c} J={J} r={r}",
-                      float(np.max(np.abs(Ma - Mk)) / np.max(np.abs(Ma))), 1e-8)
+                check(
+                    f"2: M vs exact point-mass kinematics m={m} c={c} J={J} r={r}",
+                    float(np.max(np.abs(Ma - Mk)) / np.max(np.abs(Ma))),
+                    1e-8,
+                )
         w_inf = massless_cantilever_tip_body_hub(EI, l, m, c, J, 1e12)
-        check(f"2: J_hub -> inf vs model 1, m={m} c={c} J={J}",
-              _rel(w_inf, massless_cantilever_tip_body(EI, l, m, c, J)), 1e-9)
+        check(
+            f"2: J_hub -> inf vs model 1, m={m} c={c} J={J}",
+            _rel(w_inf, massless_cantilever_tip_body(EI, l, m, c, J)),
+            1e-9,
+        )
     m, Jh = 0.8, 0.37
-    check("2: point mass: omega^2 = 3EI (J_hub + m l^2)/(m l^3 J_hub)",
-          _rel(massless_cantilever_tip_body_hub(EI, l, m, 0.0, 0.0, Jh)[0],
-               math.sqrt(3 * EI * (Jh + m * l * l) / (m * l**3 * Jh))), 1e-12)
+    check(
+        "2: point mass: omega^2 = 3EI (J_hub + m l^2)/(m l^3 J_hub)",
+        _rel(
+            massless_cantilever_tip_body_hub(EI, l, m, 0.0, 0.0, Jh)[0],
+            math.sqrt(3 * EI * (Jh + m * l * l) / (m * l**3 * Jh)),
+        ),
+        1e-12,
+    )
     J = 0.05
-    check("2: rotary only: omega^2 = (EI/l)(J_hub+J)/(J_hub J)",
-          _rel(massless_cantilever_tip_body_hub(EI, l, 0.0, 0.3, J, Jh)[0],
-               math.sqrt(EI / l * (Jh + J) / (Jh * J))), 1e-12)
+    check(
+        "2: rotary only: omega^2 = (EI/l)(J_hub+J)/(J_hub J)",
+        _rel(
+            massless_cantilever_tip_body_hub(EI, l, 0.0, 0.3, J, Jh)[0],
+            math.sqrt(EI / l * (Jh + J) / (Jh * J)),
+        ),
+        1e-12,
+    )
 
     # ---- model 3 -----------------------------------------------------------
     bare = euler_bernoulli_tip_body_beta_l(0, 0, 0, 4)
     exact = _cos_cosh_roots(4)
-    check("3: no tip body vs 1.8751, 4.6941, 7.8548, 10.9955 (4 dp)",
-          float(np.max(np.abs(bare - [1.8751, 4.6941, 7.8548, 10.9955]))), 5e-5)
+    check(
+        "3: no tip body vs 1.8751, 4.6941, 7.8548, 10.9955 (4 dp)",
+        float(np.max(np.abs(bare - [1.8751, 4.6941, 7.8548, 10.9955]))),
+        5e-5,
+    )
     check("3: no tip body vs 1+cos cosh=0 roots (16 digits)", _rel(bare, exact), 1e-12)
     r1 = euler_bernoulli_tip_body_beta_l(1.0, 0, 0, 1)[0]
     check("3: tip mass mu=1 -> 1.2479 (abs, 4 dp)", abs(r1 - 1.2479), 5e-5)
     for mu in (0.1, 1.0, 5.0, 100.0):
-        check(f"3: tip mass only mu={mu} vs classical equation",
-              _rel(euler_bernoulli_tip_body_beta_l(mu, 0, 0, 4), _classical_tip_mass_roots(mu, 4)), 1e-12)
+        check(
+            f"3: tip mass only mu={mu} vs classical equation",
+            _rel(euler_bernoulli_tip_body_beta_l(mu, 0, 0, 4), _classical_tip_mass_roots(mu, 4)),
+            1e-12,
+        )
     for io in (0.01, 0.1, 1.0):
-        check(f"3: tip rotary inertia only iota={io} vs classical equation",
-              _rel(euler_bernoulli_tip_body_beta_l(0, 0.0, io, 4), _classical_tip_inertia_roots(io, 4)), 1e-12)
+        check(
+            f"3: tip rotary inertia only iota={io} vs classical equation",
+            _rel(
+                euler_bernoulli_tip_body_beta_l(0, 0.0, io, 4), _classical_tip_inertia_roots(io, 4)
+            ),
+            1e-12,
+        )
     for m, c, J in bodies:
         w_fe = _fe_frequencies(EI, rho, l, m, c, J, n_el=100)
-        check(f"3: vs Hermite FE (100 el, 4 modes) m={m} c={c} J={J}",
-              _rel(euler_bernoulli_tip_body(EI, rho, l, m, c, J, 4), w_fe), 1e-6)
+        check(
+            f"3: vs Hermite FE (100 el, 4 modes) m={m} c={c} J={J}",
+            _rel(euler_bernoulli_tip_body(EI, rho, l, m, c, J, 4), w_fe),
+            1e-6,
+        )
         w_fine = euler_bernoulli_tip_body(EI, rho, l, m, c, J, 6, step=_SCAN_STEP / 5)
-        check(f"3: 5x finer scan finds the same 6 roots m={m} c={c} J={J}",
-              _rel(euler_bernoulli_tip_body(EI, rho, l, m, c, J, 6), w_fine), 1e-12)
+        check(
+            f"3: 5x finer scan finds the same 6 roots m={m} c={c} J={J}",
+            _rel(euler_bernoulli_tip_body(EI, rho, l, m, c, J, 6), w_fine),
+            1e-12,
+        )
         if (m > 0 or J > 0) and not _degenerate(l, m, c, J):
             # (skipped for the K ~ M body: model 1 has a double root there, which the
             #  continuum splits by O(rho); a sign-change scan cannot resolve that split)
             rho0 = 1e-9 * max(m, J) / l
             n0 = 2 if (m > 0 and J > 0) else 1
-            check(f"3: rho -> 0 (rho l/m ~ 1e-9) vs model 1, m={m} c={c} J={J}",
-                  _rel(euler_bernoulli_tip_body(EI, rho0, l, m, c, J, n0),
-                       massless_cantilever_tip_body(EI, l, m, c, J)[:n0]), 1e-7)
+            check(
+                f"3: rho -> 0 (rho l/m ~ 1e-9) vs model 1, m={m} c={c} J={J}",
+                _rel(
+                    euler_bernoulli_tip_body(EI, rho0, l, m, c, J, n0),
+                    massless_cantilever_tip_body(EI, l, m, c, J)[:n0],
+                ),
+                1e-7,
+            )
     try:  # sibling independent reference (tip point mass only), if importable
         from tests.independent import euler_bernoulli as _eb
+
         for mu in (0.0, 0.7, 3.0):
-            check(f"3: vs sibling euler_bernoulli.clamped_free_beta_L mu={mu}",
-                  _rel(euler_bernoulli_tip_body_beta_l(mu, 0, 0, 4), _eb.clamped_free_beta_L(mu, 4)), 1e-11)
-            check(f"4: vs sibling euler_bernoulli.hub_free_beta_L eta=0.4 mu={mu}",
-                  _rel(euler_bernoulli_tip_body_hub_beta_l(mu, 0, 0, 0.4, 4), _eb.hub_free_beta_L(0.4, mu, 4)),
-                  1e-11)
+            check(
+                f"3: vs sibling euler_bernoulli.clamped_free_beta_L mu={mu}",
+                _rel(euler_bernoulli_tip_body_beta_l(mu, 0, 0, 4), _eb.clamped_free_beta_L(mu, 4)),
+                1e-11,
+            )
+            check(
+                f"4: vs sibling euler_bernoulli.hub_free_beta_L eta=0.4 mu={mu}",
+                _rel(
+                    euler_bernoulli_tip_body_hub_beta_l(mu, 0, 0, 0.4, 4),
+                    _eb.hub_free_beta_L(0.4, mu, 4),
+                ),
+                1e-11,
+            )
     except ImportError:
         if verbose:
             print("skip sibling module tests.independent.euler_bernoulli (not importable)")
 
     # ---- model 4 -----------------------------------------------------------
     pinned = _tan_tanh_roots(4)
-    check("4: J_hub=0, no tip body vs tan = tanh roots",
-          _rel(euler_bernoulli_tip_body_hub_beta_l(0, 0, 0, 0.0, 4), pinned), 1e-12)
+    check(
+        "4: J_hub=0, no tip body vs tan = tanh roots",
+        _rel(euler_bernoulli_tip_body_hub_beta_l(0, 0, 0, 0.0, 4), pinned),
+        1e-12,
+    )
     Jh = 0.37
     for m, c, J in bodies:
         wc = euler_bernoulli_tip_body(EI, rho, l, m, c, J, 5)
-        check(f"4: J_hub = inf (exact) vs model 3, m={m} c={c} J={J}",
-              _rel(euler_bernoulli_tip_body_hub(EI, rho, l, m, c, J, np.inf, 5), wc), 1e-12)
-        check(f"4: J_hub -> inf (eta=1e12) vs model 3, m={m} c={c} J={J}",
-              _rel(euler_bernoulli_tip_body_hub(EI, rho, l, m, c, J, 1e12 * rho * l**3, 5), wc), 1e-9)
+        check(
+            f"4: J_hub = inf (exact) vs model 3, m={m} c={c} J={J}",
+            _rel(euler_bernoulli_tip_body_hub(EI, rho, l, m, c, J, np.inf, 5), wc),
+            1e-12,
+        )
+        check(
+            f"4: J_hub -> inf (eta=1e12) vs model 3, m={m} c={c} J={J}",
+            _rel(euler_bernoulli_tip_body_hub(EI, rho, l, m, c, J, 1e12 * rho * l**3, 5), wc),
+            1e-9,
+        )
         wh = euler_bernoulli_tip_body_hub(EI, rho, l, m, c, J, Jh, 5)
-        inter = bool(np.all(wc[:4] <= wh[:4] * (1 + 1e-12)) and np.all(wh[:4] <= wc[1:5] * (1 + 1e-12)))
-        check(f"4: interlacing clamped_k <= hub_k <= clamped_k+1, m={m} c={c} J={J}", 0.0 if inter else 1.0, 0.0)
+        inter = bool(
+            np.all(wc[:4] <= wh[:4] * (1 + 1e-12)) and np.all(wh[:4] <= wc[1:5] * (1 + 1e-12))
+        )
+        check(
+            f"4: interlacing clamped_k <= hub_k <= clamped_k+1, m={m} c={c} J={J}",
+            0.0 if inter else 1.0,
+            0.0,
+        )
         w_fe = _fe_frequencies(EI, rho, l, m, c, J, J_hub=Jh, n_el=100)
-        check(f"4: vs Hermite FE (100 el, 4 modes) J_hub={Jh} m={m} c={c} J={J}",
-              _rel(euler_bernoulli_tip_body_hub(EI, rho, l, m, c, J, Jh, 4), w_fe), 1e-6)
-        check(f"4: J_hub=0 vs Hermite FE (100 el, 4 modes), m={m} c={c} J={J}",
-              _rel(euler_bernoulli_tip_body_hub(EI, rho, l, m, c, J, 0.0, 4),
-                   _fe_frequencies(EI, rho, l, m, c, J, J_hub=0.0, n_el=100)), 1e-6)
+        check(
+            f"4: vs Hermite FE (100 el, 4 modes) J_hub={Jh} m={m} c={c} J={J}",
+            _rel(euler_bernoulli_tip_body_hub(EI, rho, l, m, c, J, Jh, 4), w_fe),
+            1e-6,
+        )
+        check(
+            f"4: J_hub=0 vs Hermite FE (100 el, 4 modes), m={m} c={c} J={J}",
+            _rel(
+                euler_bernoulli_tip_body_hub(EI, rho, l, m, c, J, 0.0, 4),
+                _fe_frequencies(EI, rho, l, m, c, J, J_hub=0.0, n_el=100),
+            ),
+            1e-6,
+        )
         for Jh0 in (Jh, 0.0):
             m2 = massless_cantilever_tip_body_hub(EI, l, m, c, J, Jh0)
             n0 = int(np.sum(np.isfinite(m2)))
             if n0 == 0:
                 continue
             rho0 = 1e-9 * max(m, J) / l
-            check(f"4: rho -> 0 (rho l/m ~ 1e-9) vs model 2 ({n0} finite), J_hub={Jh0} m={m} c={c} J={J}",
-                  _rel(euler_bernoulli_tip_body_hub(EI, rho0, l, m, c, J, Jh0, n0), m2[:n0]), 1e-7)
+            check(
+                f"4: rho -> 0 (rho l/m ~ 1e-9) vs model 2 ({n0} finite), J_hub={Jh0} m={m} c={c} J={J}",
+                _rel(euler_bernoulli_tip_body_hub(EI, rho0, l, m, c, J, Jh0, n0), m2[:n0]),
+                1e-7,
+            )
 
     # ---- model 5 -----------------------------------------------------------
     k, Jm, Jl = 40.0, 0.02, 0.3
@@ -1081,7 +1254,9 @@ def _selfcheck(verbose=True):
     Kr = np.diag([0.0, k])
     check("5: clamped vs 1x1 eigenproblem", _rel(wc, math.sqrt(k / Jl)), 1e-14)
     check("5: free vs 2x2 QZ", _rel(wf, _omegas_qz(Kr, Mr, n_rigid=1)[0]), 1e-10)
-    check("5: J_m -> inf: free -> clamped", _rel(elastic_joint_rigid_link(k, 1e14, Jl)[1], wc), 1e-12)
+    check(
+        "5: J_m -> inf: free -> clamped", _rel(elastic_joint_rigid_link(k, 1e14, Jl)[1], wc), 1e-12
+    )
 
     # ---- model 6 -----------------------------------------------------------
     k, Jm, Jb = 40.0, 0.02, 0.05
@@ -1089,8 +1264,13 @@ def _selfcheck(verbose=True):
         Jl = Jb + m * (l + c) ** 2 + J
         if m > 0 and J > 0:
             Ma, _ = elastic_joint_flexible_link_matrices(k, Jm, Jb, EI, l, m, c, J)
-            check(f"6: M vs exact point-mass kinematics m={m} c={c} J={J}",
-                  float(np.max(np.abs(Ma - _kinematic_joint_M(Jm, Jb, l, m, c, J))) / np.max(np.abs(Ma))), 1e-8)
+            check(
+                f"6: M vs exact point-mass kinematics m={m} c={c} J={J}",
+                float(
+                    np.max(np.abs(Ma - _kinematic_joint_M(Jm, Jb, l, m, c, J))) / np.max(np.abs(Ma))
+                ),
+                1e-8,
+            )
         # k -> inf
         wc6, wf6 = elastic_joint_flexible_link(1e10, Jm, Jb, EI, l, m, c, J)
         m1 = massless_cantilever_tip_body(EI, l, m, c, J)
@@ -1098,35 +1278,58 @@ def _selfcheck(verbose=True):
         nf = int(np.sum(np.isfinite(m1)))
         check(f"6: k -> inf clamped vs model 1, m={m} c={c} J={J}", _rel(wc6[:nf], m1[:nf]), 1e-7)
         nf2 = int(np.sum(np.isfinite(m2)))
-        check(f"6: k -> inf free vs model 2 (J_hub = J_m + J_body), m={m} c={c} J={J}",
-              _rel(wf6[:nf2], m2[:nf2]), 1e-7)
+        check(
+            f"6: k -> inf free vs model 2 (J_hub = J_m + J_body), m={m} c={c} J={J}",
+            _rel(wf6[:nf2], m2[:nf2]),
+            1e-7,
+        )
         # EI -> inf
         wc6, wf6 = elastic_joint_flexible_link(k, Jm, Jb, 1e12, l, m, c, J)
         r5 = elastic_joint_rigid_link(k, Jm, Jl)
-        check(f"6: EI -> inf vs model 5 (J_l = J_body + m d^2 + J), m={m} c={c} J={J}",
-              max(_rel(wc6[0], r5[0]), _rel(wf6[0], r5[1])), 1e-9)
+        check(
+            f"6: EI -> inf vs model 5 (J_l = J_body + m d^2 + J), m={m} c={c} J={J}",
+            max(_rel(wc6[0], r5[0]), _rel(wf6[0], r5[1])),
+            1e-9,
+        )
         # k -> 0
         wc6, wf6 = elastic_joint_flexible_link(1e-10, Jm, Jb, EI, l, m, c, J)
         m2b = massless_cantilever_tip_body_hub(EI, l, m, c, J, Jb)
         nb = int(np.sum(np.isfinite(m2b)))
-        check(f"6: k -> 0 clamped -> (sqrt(k/J_L), model 2 with J_hub = J_body), m={m} c={c} J={J}",
-              max(_rel(wc6[0], math.sqrt(1e-10 / Jl)), _rel(wc6[1:1 + nb], m2b[:nb])), 1e-7)
-        check(f"6: k -> 0 free -> (sqrt(k(1/J_m + 1/J_L)), model 2 with J_hub = J_body), m={m} c={c} J={J}",
-              max(_rel(wf6[0], math.sqrt(1e-10 * (1 / Jm + 1 / Jl))), _rel(wf6[1:1 + nb], m2b[:nb])), 1e-7)
+        check(
+            f"6: k -> 0 clamped -> (sqrt(k/J_L), model 2 with J_hub = J_body), m={m} c={c} J={J}",
+            max(_rel(wc6[0], math.sqrt(1e-10 / Jl)), _rel(wc6[1 : 1 + nb], m2b[:nb])),
+            1e-7,
+        )
+        check(
+            f"6: k -> 0 free -> (sqrt(k(1/J_m + 1/J_L)), model 2 with J_hub = J_body), m={m} c={c} J={J}",
+            max(
+                _rel(wf6[0], math.sqrt(1e-10 * (1 / Jm + 1 / Jl))), _rel(wf6[1 : 1 + nb], m2b[:nb])
+            ),
+            1e-7,
+        )
         # J_m -> inf, J_m -> 0
         wc6, wf6 = elastic_joint_flexible_link(k, 1e12, Jb, EI, l, m, c, J)
         check(f"6: J_m -> inf: free -> clamped, m={m} c={c} J={J}", _rel(wf6, wc6), 1e-9)
         wc6, wf6 = elastic_joint_flexible_link(k, 1e-12, Jb, EI, l, m, c, J)
         wc7, wf7 = elastic_joint_flexible_link(k, 0.0, Jb, EI, l, m, c, J)
-        check(f"6: J_m -> 0: free -> (model 2 with J_hub = J_body, inf), m={m} c={c} J={J}",
-              _rel(wf6[:nb], m2b[:nb]), 1e-6)
-        check(f"6: J_m = 0 exact branch vs J_m = 1e-12, m={m} c={c} J={J}", _rel(wf7[:nb], wf6[:nb]), 1e-6)
+        check(
+            f"6: J_m -> 0: free -> (model 2 with J_hub = J_body, inf), m={m} c={c} J={J}",
+            _rel(wf6[:nb], m2b[:nb]),
+            1e-6,
+        )
+        check(
+            f"6: J_m = 0 exact branch vs J_m = 1e-12, m={m} c={c} J={J}",
+            _rel(wf7[:nb], wf6[:nb]),
+            1e-6,
+        )
 
     bad = {k_: v for k_, v in results.items() if not v[0] <= v[1]}
     worst = max(results.items(), key=lambda kv: kv[1][0] / kv[1][1] if kv[1][1] > 0 else kv[1][0])
     if verbose:
-        print(f"{len(results)} checks, {len(bad)} failed; worst relative to tolerance: {worst[0]} "
-              f"({worst[1][0]:.3e} / {worst[1][1]:.0e})")
+        print(
+            f"{len(results)} checks, {len(bad)} failed; worst relative to tolerance: {worst[0]} "
+            f"({worst[1][0]:.3e} / {worst[1][1]:.0e})"
+        )
     if bad:
         raise AssertionError(f"tip_body self-check failed: {bad}")
     return results

@@ -36,7 +36,7 @@ from flexmodel.core.model import Model, Subsystem
 from flexmodel.core.params import Parameters, parse_assignments
 from flexmodel.core.plane import Plane
 from flexmodel.core.util import jsonable
-from flexmodel.core.validation import check_angle
+from flexmodel.core.validation import check_angle, check_scalar
 from flexmodel.face import paper
 
 if TYPE_CHECKING:
@@ -162,16 +162,30 @@ def add_subsystem(p: argparse.ArgumentParser, model: Model) -> None:
     p.add_argument("--subsystem", choices=model.subsystem_names, default=default_subsystem(model))
 
 
+def _prismatic(model: Model, joint: str) -> bool:
+    return model.metadata.joint(joint).type == "prismatic"
+
+
+def joint_value(model: Model, joint: str, option: str, value: object) -> float:
+    """A joint's option in SI: degrees to radians; a prismatic joint's metres as they are."""
+    if _prismatic(model, joint):
+        return check_scalar(value, option, "m")
+    return math.radians(check_angle(option, value, "deg"))
+
+
 def add_joints(p: argparse.ArgumentParser, model: Model, repeat: str | None = None) -> None:
-    """``--<joint> DEG`` for every joint (``repeat``: that one is repeatable)."""
+    """``--<joint> DEG`` for every joint (``repeat``: that one is repeatable); a prismatic
+    joint's option is in metres (``--<joint> M``)."""
     for j in model.joints:
+        prismatic = _prismatic(model, j)
         p.add_argument(
             f"--{j}",
             type=float,
-            metavar="DEG",
+            metavar="M" if prismatic else "DEG",
             action="append" if j == repeat else "store",
             dest=f"joint_{j}",
-            help=f"joint angle {j} [deg]" + (" (repeatable)" if j == repeat else ""),
+            help=(f"joint position {j} [m]" if prismatic else f"joint angle {j} [deg]")
+            + (" (repeatable)" if j == repeat else ""),
         )
 
 
@@ -214,7 +228,7 @@ def plane(args: argparse.Namespace, model: Model) -> Plane:
                 f"--fix {name}: the configuration of model {model.name} is "
                 f"{', '.join(model.configuration) or 'empty'}; {name} is not one of its angles"
             )
-        fix[name] = math.radians(check_angle(f"--fix {name}", text, "deg"))
+        fix[name] = joint_value(model, name, f"--fix {name}", text)
     vary = getattr(args, "vary", None)
     if vary is None:
         if len(model.configuration) > 2:
@@ -236,12 +250,12 @@ def config(args: argparse.Namespace, model: Model, sub: Subsystem) -> dict[str, 
         if isinstance(v, list):
             v = v[0] if len(v) == 1 else None
         if v is not None:
-            out[j] = math.radians(check_angle(f"--{j}", v, "deg"))
+            out[j] = joint_value(model, j, f"--{j}", v)
     missing = [j for j in sub.configuration if j not in out]
     if missing:
         raise ConfigurationError(
             f"the {sub.name} subsystem of model {model.name} needs "
-            + ", ".join(f"--{j} [deg]" for j in missing)
+            + ", ".join(f"--{j} [{'m' if _prismatic(model, j) else 'deg'}]" for j in missing)
         )
     return out
 
@@ -278,12 +292,20 @@ def angles_json(model: Model, config: dict[str, float]) -> dict[str, float]:
     The angles are those the options gave (:func:`degrees`: 30, not 29.999999999999996).
     """
     keys = [j for j in model.joints if j in model.configuration or j in config]
-    return {f"{j}_deg": degrees(config.get(j, 0.0)) for j in keys}
+    return {
+        f"{j}_m" if _prismatic(model, j) else f"{j}_deg": (
+            float(config.get(j, 0.0)) if _prismatic(model, j) else degrees(config.get(j, 0.0))
+        )
+        for j in keys
+    }
 
 
 def where(model: Model, config: dict[str, float]) -> str:
     """``at theta2 = -10 deg, theta3 = 41 deg`` (the angles of :func:`angles_json`)."""
-    parts = [f"{k[:-4]} = {v:g} deg" for k, v in angles_json(model, config).items()]
+    parts = [
+        f"{k[:-2]} = {v:g} m" if k.endswith("_m") else f"{k[:-4]} = {v:g} deg"
+        for k, v in angles_json(model, config).items()
+    ]
     return "at " + ", ".join(parts) if parts else "(depends on no joint angle)"
 
 
