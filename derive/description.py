@@ -130,6 +130,11 @@ _RESERVED = ("ca", "q", "qd", "theta", "p", "tau", "spd_inverse", "METADATA")
 _RESERVED_PREFIX = "out_"
 
 
+def _unit_key(unit: str) -> str:
+    """A unit's spelling normalised for comparison (``"N m/rad"``, ``"N*m/rad"``, ``"Nm/rad"``)."""
+    return unit.replace(" ", "").replace("*", "").replace(".", "").replace("\u00b7", "")
+
+
 class DescriptionError(ValueError):
     """A robot description is malformed (names the file, element and key)."""
 
@@ -645,6 +650,23 @@ class _Parser:
                 )
         if "damping" in item:
             damping = self.quantity(item["damping"], f"{what}: damping", u_damp, True)
+        other = "prismatic" if jtype == "revolute" else "revolute"
+        for key, q, k in (
+            ("inertia", inertia, 1),
+            ("servo_gain", gain, 2),
+            ("stiffness", stiffness, 3),
+            ("damping", damping, 4),
+        ):
+            if isinstance(q, str):
+                unit = self.params[q].unit
+                if _unit_key(unit) == _unit_key(JOINT_UNITS[other][k]) != _unit_key(
+                    JOINT_UNITS[jtype][k]
+                ):
+                    raise self.fail(
+                        f"{what}: {key} names the parameter {q!r} in {unit}, the unit of a "
+                        f"{other} joint's {key}; a {jtype} joint's {key} is in "
+                        f"{JOINT_UNITS[jtype][k]}"
+                    )
         self.unique(jname, names, what)
         if deflection is not None:
             self.unique(deflection, names, f"{what}: deflection")

@@ -46,7 +46,13 @@ def rng() -> np.random.Generator:
 #: Skips that must not pass green in CI: a missing compiler or python-control
 #: would leave the compiled kernels or the LAPACK cross-checks untested.
 #: With FLEXMODEL_REQUIRE_ALL=1 (set by .ci/run) such a skip is a failure.
-REQUIRED_SKIPS = ("C compiler", "gcc", "'control'", "explore browser test needs")
+REQUIRED_SKIPS = (
+    "C compiler",
+    "gcc",
+    "'control'",
+    "explore browser test needs",
+    "pinocchio test needs",
+)
 
 
 @pytest.hookimpl(hookwrapper=True)
@@ -58,6 +64,8 @@ def pytest_runtest_makereport(item, call):  # type: ignore[no-untyped-def]
     reason = str(rep.longrepr[2]) if isinstance(rep.longrepr, tuple) else str(rep.longrepr)
     if "explore browser test" in reason and os.environ.get("FLEXMODEL_REQUIRE_EXPLORE") == "0":
         return  # the lower-bound run has no Panel (.ci/run)
+    if "pinocchio test needs" in reason and os.environ.get("FLEXMODEL_REQUIRE_PINOCCHIO") == "0":
+        return  # ... nor Pinocchio (its wheels need a newer NumPy than the lower bound)
     if any(s in reason for s in REQUIRED_SKIPS):
         rep.outcome = "failed"
         rep.longrepr = f"skipped in a run that requires it (FLEXMODEL_REQUIRE_ALL=1): {reason}"
