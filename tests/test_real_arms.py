@@ -22,11 +22,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from flexmodel.derive.description import DescriptionError, parse_description
 from independent import frame_fe, tip_body
 
 import flexmodel
 from flexmodel.core.errors import ConfigurationError
-from flexmodel.derive.description import DescriptionError, parse_description
 
 #: Every new element: bodies with full tensors and offset centres, an offset with an rpy
 #: rotation, an elastic joint about a tilted axis, a flexible link of three lumped segments
