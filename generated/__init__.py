@@ -4,4 +4,4 @@ Installed as ``flexmodel.generated``; there is no top-level ``generated``.
 """
 
 #: The shipped robot models, one module each.
-MODELS = ('arm3', 'flebot2', 'single_link')
+MODELS = ('arm3', 'flebot2', 'reach3', 'single_link')

@@ -279,7 +279,7 @@ def test_models_json_lists_the_shipped_models(capsys):
     assert main(["models", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     names = [m["name"] for m in out["models"]]
-    assert names == sorted(flexmodel.shipped_models()) == ["arm3", "flebot2", "single_link"]
+    assert names == sorted(flexmodel.shipped_models()) == ["arm3", "flebot2", "reach3", "single_link"]
     fl = next(m for m in out["models"] if m["name"] == "flebot2")
     assert fl["subsystems"]["horizontal"]["coordinates"] == ["theta1", "w2", "w3"]
     assert fl["subsystems"]["horizontal"]["configuration_dimension"] == 2
@@ -323,7 +323,7 @@ def test_minimal_description_parses():
         (('length = "l"', 'lenght = "l"'), "unknown key 'lenght'"),
         (('EI = "EI"', 'EI = "EJ"'), "names 'EJ', which is not in \\[parameters\\]"),
         (("value = 2.0", "value = -2.0"), "parameter 'EI': value must be finite and > 0 N m\\^2"),
-        (('axis = "z"', 'axis = "w"'), "axis must be 'x', 'y' or 'z'"),
+        (('axis = "z"', 'axis = "w"'), "axis must be 'x', 'y', 'z' or a vector"),
         (('name = "tiny"', 'name = "2fast"'), "name must be a Python identifier"),
         (('tip_mass = "m"', 'tip_mass = "m"\nsegments = 3'), "segments = 3 needs mass_per_length"),
         (("angle_deg = 90", 'angle_deg = "ninety"'), "angle_deg must be a number \\[deg\\]"),
