@@ -352,7 +352,7 @@ def test_models_json(capsys):
     code, out, _ = run(capsys, "models", "--json")
     assert code == 0
     models = {m["name"]: m for m in json.loads(out)["models"]}
-    assert set(models) == {"flebot2", "single_link", "arm3"}
+    assert set(models) == {"flebot2", "single_link", "arm3", "reach3"}
     fb = models["flebot2"]
     assert fb["joints"] == ["theta1", "theta2", "theta3"]
     assert fb["configuration"] == ["theta2", "theta3"]
