@@ -64,9 +64,9 @@ class ChainModel:
                 )
         self._setup_coordinates()
         if not self.elastic:
-            raise DescriptionError(
-                f"{desc.name}: the description has no elastic coordinates (no flexible link "
-                "carrying a mass): flexmodel models flexible arms"
+            self.notes.append(
+                "no elastic coordinates: a rigid robot (M_full, g_full and the rigid "
+                "quantities only; the vibration analyses need a flexible link or joint)"
             )
         self.q = self.joints + self.elastic
         self.qd = [sp.Symbol(f"d{s}", real=True) for s in self.q]
