@@ -659,8 +659,10 @@ class _Parser:
         ):
             if isinstance(q, str):
                 unit = self.params[q].unit
-                if _unit_key(unit) == _unit_key(JOINT_UNITS[other][k]) != _unit_key(
-                    JOINT_UNITS[jtype][k]
+                if (
+                    _unit_key(unit)
+                    == _unit_key(JOINT_UNITS[other][k])
+                    != _unit_key(JOINT_UNITS[jtype][k])
                 ):
                     raise self.fail(
                         f"{what}: {key} names the parameter {q!r} in {unit}, the unit of a "

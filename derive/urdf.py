@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from .description import (
+    _RESERVED,
     Body,
     Description,
     DescriptionError,
@@ -39,7 +40,6 @@ from .description import (
     Joint,
     Link,
     Quantity,
-    _RESERVED,
 )
 
 __all__ = ["UrdfError", "Urdf", "read_urdf", "import_urdf", "export_urdf", "ANNOTATION_KEYS"]
@@ -850,7 +850,6 @@ class _Exporter:
         link = "base"
         mass = _Mass()
         comment = "the base"
-        first = True
         for el in d.chain:
             if isinstance(el, Joint):
                 self.links.append((link, mass, comment))
@@ -869,7 +868,6 @@ class _Exporter:
                 if entry:
                     self.ann_joints[el.name] = entry
                 link, mass, T, comment = child, _Mass(), np.eye(4), f"moved by joint {el.name!r}"
-                first = False
             elif isinstance(el, Fixed):
                 a = math.radians(el.angle_deg)
                 T = T @ _T(np.zeros(3), _rot(el.axis, a))
@@ -950,7 +948,7 @@ class _Exporter:
 
     def urdf(self) -> str:
         out = [
-            f'<?xml version="1.0"?>',
+            '<?xml version="1.0"?>',
             f"<!-- exported by `flexmodel export-urdf` from the description {self.d.name!r}: the rigid equivalent at the parameters' defaults; flexible links and elastic joints are in the annotation file {self.d.name}.flex.toml -->",
             f'<robot name="{self.d.name}">',
         ]

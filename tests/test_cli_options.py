@@ -478,7 +478,13 @@ def test_bench_options_plumbing(run, monkeypatch):
     run(["bench", "--repeats", "2", "--quick", "--json"], "json")
     assert calls[-1] == {"repeats": 2, "quick": True}
     assert run(["bench", "--model", "arm3"], "stdout")[0] == 2  # it measures flebot2 only
-    assert _options("bench") | FORMAT_ONLY == {"--repeats", "--quick", "--json", "--model"}
+    assert _options("bench") | FORMAT_ONLY == {
+        "--repeats",
+        "--quick",
+        "--json",
+        "--model",
+        "--flexible",
+    }
 
 
 def test_explore_options_plumbing(run, monkeypatch):

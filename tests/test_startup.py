@@ -24,7 +24,7 @@ from flexmodel.face.cli import COMMANDS, build_parser
 
 LAZY_LAYERS = ("core", "numerics", "analysis", "control", "dynamics", "shaping", "vsmfc")
 GROUPS = ("info", "singular", "loop", "shaper", "simulate", "vsmfc", "studies", "outputs",
-          "observe", "identify", "explore")  # fmt: skip
+          "observe", "identify", "explore", "urdf")  # fmt: skip
 
 
 def _modules_after(code: str) -> list[str]:

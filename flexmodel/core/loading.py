@@ -74,6 +74,32 @@ def _derive_cached(path: Path) -> Path:
             f"{path}: a description must be UTF-8 text; byte 0x{data[exc.start]:02x} at line "
             f"{line} (byte offset {exc.start}) is not (re-save the file as UTF-8)"
         ) from None
+    return _derive_text_cached(text, path)
+
+
+def _urdf_description(
+    path: Path, flexible: Path | None, tip: str | None, lock: dict[str, float] | None
+) -> str:
+    """The description text of a URDF and its annotation file (``derive.urdf``)."""
+    try:
+        from flexmodel.derive.urdf import UrdfError, import_urdf, read_text
+    except ImportError as exc:  # pragma: no cover - the derive package ships with flexmodel
+        raise ConfigurationError(f"importing {path} needs flexmodel.derive ({exc})") from None
+    try:
+        return import_urdf(
+            read_text(path, "URDF"),
+            None if flexible is None else read_text(flexible, "annotation file"),
+            tip=tip,
+            lock=lock,
+            where=path.name,
+            flexible_where=None if flexible is None else flexible.name,  # type: ignore[arg-type]
+        )
+    except UrdfError as exc:
+        raise ConfigurationError(str(exc)) from None
+
+
+def _derive_text_cached(text: str, path: Path) -> Path:
+    """:func:`_derive_cached` of a description's text (``path`` names it in messages)."""
     try:
         from flexmodel.derive.description import (
             DescriptionError,
@@ -125,8 +151,13 @@ def _derive_version() -> str:
         return "no-sympy"
 
 
-def load_model(name_or_path: str | Path = "flebot2") -> Model:
-    """A shipped model by name, a generated module by path, or a ``.toml`` description.
+def load_model(
+    name_or_path: str | Path = "flebot2",
+    flexible: str | Path | None = None,
+    tip: str | None = None,
+    lock: dict[str, float] | None = None,
+) -> Model:
+    """A shipped model by name, a generated module by path, a ``.toml`` description or a URDF.
 
     A description is derived on first use (needs the ``derive`` extra) and
     cached by the hash of its parsed, normalised content under the cache folder (``$FLEXMODEL_CACHE``,
@@ -135,8 +166,14 @@ def load_model(name_or_path: str | Path = "flebot2") -> Model:
     Parameters
     ----------
     name_or_path : str or Path, optional
-        A shipped model's name (default ``"flebot2"``), a generated module (``.py``) or a
-        description (``.toml``).
+        A shipped model's name (default ``"flebot2"``), a generated module (``.py``), a
+        description (``.toml``) or a URDF (``.urdf``: imported, docs/howto/urdf.md).
+    flexible : str or Path, optional
+        A URDF's annotation file: which links bend and which joints are elastic.
+    tip : str, optional
+        The link a URDF's serial chain ends at (a tree with several moving ends).
+    lock : dict of str to float, optional
+        A URDF's joints held fixed, at these values [rad or m].
 
     Returns
     -------
@@ -149,8 +186,14 @@ def load_model(name_or_path: str | Path = "flebot2") -> Model:
         Unknown name, unreadable file, or a description that does not derive.
     """
     key = str(name_or_path)
+    if flexible is not None or tip is not None or lock:
+        key += f"?flexible={flexible}&tip={tip}&lock={sorted((lock or {}).items())}"
     if key in _LOADED:
         return _LOADED[key]
+    if (flexible is not None or tip is not None or lock) and Path(name_or_path).suffix != ".urdf":
+        raise ConfigurationError(
+            f"flexible, tip and lock are for a URDF (robot.urdf); {name_or_path!r} is not one"
+        )
     shipped = shipped_models()
     if isinstance(name_or_path, str) and name_or_path in shipped:
         module = importlib.import_module(f"flexmodel.generated.{name_or_path}")
@@ -162,6 +205,15 @@ def load_model(name_or_path: str | Path = "flebot2") -> Model:
                 raise ConfigurationError(f"no description file {path}")
             gen = _derive_cached(path.resolve())
             model = Model(_import_file(gen, path.stem), origin=str(path))
+        elif path.suffix == ".urdf":
+            if not path.is_file():
+                raise ConfigurationError(f"no URDF file {path}")
+            text = _urdf_description(
+                path.resolve(), None if flexible is None else Path(flexible), tip, lock
+            )
+            gen = _derive_text_cached(text, path)
+            # (its origin: the generated module, which load_model takes to load it again)
+            model = Model(_import_file(gen, path.stem), origin=str(gen))
         elif path.suffix == ".py":
             if not path.is_file():
                 raise ConfigurationError(f"no model module {path}")
@@ -169,7 +221,8 @@ def load_model(name_or_path: str | Path = "flebot2") -> Model:
         else:
             raise ConfigurationError(
                 f"unknown model {key!r}: expected one of {', '.join(shipped)}, "
-                "the path of a generated module (.py) or of a description (.toml)"
+                "the path of a generated module (.py), of a description (.toml) or of a URDF "
+                "(.urdf)"
             )
     _LOADED[key] = model
     return model

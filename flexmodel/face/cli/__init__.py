@@ -55,11 +55,11 @@ COMMANDS = (
     "modes", "singular", "lines", "subspace", "crossings", "models", "derive", "bench",
     "reproduce", "poles", "step", "shaper", "simulate", "sensitivity", "export", "sweep",
     "design", "vsmfc", "figures",
-    "observe", "identify", "explore",
+    "observe", "identify", "explore", "import-urdf", "export-urdf",
 )  # fmt: skip
 
 #: The commands that need no model (``main`` loads none for them).
-MODEL_FREE = ("models", "derive", "shaper")
+MODEL_FREE = ("models", "derive", "shaper", "import-urdf")
 
 #: The group module (``flexmodel.face.cli.<group>``) of each command: imported only when
 #: the parser of one of its commands is built, so a command loads the library it uses only.
@@ -71,6 +71,7 @@ _GROUP = {
     "sweep": "studies", "design": "studies",
     "reproduce": "outputs", "figures": "outputs", "export": "outputs", "bench": "outputs",
     "observe": "observe", "identify": "identify", "explore": "explore",
+    "import-urdf": "urdf", "export-urdf": "urdf",
 }  # fmt: skip
 
 
@@ -159,7 +160,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         name = common.model_argument(raw)
         if name is None and command == "vsmfc":
             name = _group("vsmfc").default_model()
-        model = None if command in MODEL_FREE else load_model(name or common.DEFAULT_MODEL)
+        flexible = common.model_argument(raw, "--flexible")
+        model = (
+            None
+            if command in MODEL_FREE
+            else load_model(name or common.DEFAULT_MODEL, flexible=flexible)
+        )
     except FlexmodelError as exc:
         print(f"flexmodel {command or ''}: error: {exc}".replace("  ", " "), file=sys.stderr)
         return 2

@@ -109,9 +109,10 @@ def add_common(
         "--model",
         default=default,
         metavar="NAME|PATH",
-        help=f"shipped model ({', '.join(shipped_models())}), generated module or .toml "
-        f"description (default {default if default_text is None else default_text})",
+        help=f"shipped model ({', '.join(shipped_models())}), generated module, .toml "
+        f"description or .urdf (default {default if default_text is None else default_text})",
     )
+    add_flexible(p)
     p.add_argument(
         "--set",
         action="append",
@@ -535,11 +536,20 @@ def join_values(argv: Sequence[str], joints: Sequence[str]) -> list[str]:
     return out
 
 
-def model_argument(argv: Sequence[str]) -> str | None:
-    """The value of ``--model`` in ``argv`` (None if absent)."""
+def model_argument(argv: Sequence[str], option: str = "--model") -> str | None:
+    """The value of ``--model`` (or another ``option``) in ``argv`` (None if absent)."""
     for k, tok in enumerate(argv):
-        if tok == "--model" and k + 1 < len(argv):
+        if tok == option and k + 1 < len(argv):
             return argv[k + 1]
-        if tok.startswith("--model="):
+        if tok.startswith(f"{option}="):
             return tok.split("=", 1)[1]
     return None
+
+
+def add_flexible(p: argparse.ArgumentParser) -> None:
+    """``--flexible FILE``: the annotation file of a ``--model`` URDF (docs/howto/urdf.md)."""
+    p.add_argument(
+        "--flexible",
+        metavar="FILE",
+        help="with a URDF --model: the annotation file of its flexible links and elastic joints",
+    )

@@ -32,6 +32,7 @@ def _add_models(subparsers: C.Subparsers, model: Model) -> None:
         description="List the shipped models (or the one given by --model).",
     )
     p.add_argument("--model", default=None, metavar="NAME|PATH", help="only this model")
+    C.add_flexible(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_models)
 
@@ -63,7 +64,9 @@ def _model_json(model: Model) -> dict[str, Any]:
 
 def _cmd_models(args: argparse.Namespace, model: Model | None) -> int:
     names = [args.model] if args.model else list(shipped_models())
-    models = [load_model(n) for n in names]
+    if args.flexible is not None and not args.model:
+        raise ConfigurationError("--flexible is the annotation file of a --model URDF")
+    models = [load_model(n, flexible=args.flexible) for n in names]
     out = {"models": [_model_json(m) for m in models]}
 
     def text() -> Iterator[str]:
@@ -78,6 +81,15 @@ def _cmd_models(args: argparse.Namespace, model: Model | None) -> int:
                 )
             if m.uncoupled:
                 yield f"  uncoupled: {', '.join(m.uncoupled)}"
+            flexible = sorted(
+                {c.link for c in m.metadata.coordinates if c.kind == "elastic" and c.link},
+                key=[k.name for k in m.metadata.links].index,
+            )
+            if flexible:
+                yield f"  flexible links: {', '.join(flexible)}"
+            elastic = [j.name for j in m.metadata.joints if j.stiffness is not None]
+            if elastic:
+                yield f"  elastic joints: {', '.join(elastic)}"
             yield "  parameters: " + ", ".join(
                 f"{p['name']}={p['default']:g} {p['unit']}" for p in js["parameters"]
             )
