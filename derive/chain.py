@@ -70,22 +70,41 @@ def unit_vector(axis: str | tuple[float, float, float]) -> sp.Matrix:
     return sp.Matrix([sp.Rational(repr(x / n)) for x in v])
 
 
-def _cos_sin_deg(deg: float) -> tuple[sp.Expr, sp.Expr]:
-    """cos and sin of a fixed angle of ``rpy_deg``: exact at multiples of 90 deg, else to double
-    precision as rationals (the expressions stay polynomials over the rationals)."""
-    quarter = deg / 90.0
-    if quarter == int(quarter):
-        k = int(quarter) % 4
-        return [(sp.Integer(1), sp.Integer(0)), (sp.Integer(0), sp.Integer(1)),
-                (sp.Integer(-1), sp.Integer(0)), (sp.Integer(0), sp.Integer(-1))][k]  # fmt: skip
-    r = math.radians(deg)
-    return sp.Rational(repr(math.cos(r))), sp.Rational(repr(math.sin(r)))
+@dataclass
+class FixedAngles:
+    """The cosines and sines of the fixed angles of ``rpy_deg`` elements, as constants.
 
+    A multiple of 90 deg (to 1e-10 rad: URDFs write pi/2 to 11 or 12 digits) is exact; any other angle is a pair of symbols
+    ``rpy<i>_c``, ``rpy<i>_s`` of the ring, with ``c^2 + s^2 = 1`` as one more trigonometric pair
+    (so zero tests stay exact), replaced by their double-precision values in the
+    generated code: rationals of double precision would make every product's coefficients
+    grow without bound.
+    """
 
-def rpy_matrix(rpy_deg: tuple[float, float, float]) -> sp.Matrix:
-    """URDF's fixed rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` of ``rpy_deg`` [deg]."""
-    roll, pitch, yaw = (_cos_sin_deg(a) for a in rpy_deg)
-    return rotation("z", *yaw) * rotation("y", *pitch) * rotation("x", *roll)
+    pairs: list[trig.TrigPair] = field(default_factory=list)
+    values: dict[sp.Symbol, float] = field(default_factory=dict)
+    by_angle: dict[float, tuple[sp.Symbol, sp.Symbol]] = field(default_factory=dict)
+
+    def cos_sin(self, deg: float) -> tuple[sp.Expr, sp.Expr]:
+        quarter = deg / 90.0
+        k = round(quarter)
+        if abs(math.radians((quarter - k) * 90.0)) < 1e-10:
+            return [(sp.Integer(1), sp.Integer(0)), (sp.Integer(0), sp.Integer(1)),
+                    (sp.Integer(-1), sp.Integer(0)), (sp.Integer(0), sp.Integer(-1))][k % 4]  # fmt: skip
+        key = math.remainder(deg, 360.0)
+        if key not in self.by_angle:
+            i = len(self.by_angle)
+            c, s = sp.Symbol(f"rpy{i}_c", real=True), sp.Symbol(f"rpy{i}_s", real=True)
+            self.by_angle[key] = (c, s)
+            r = math.radians(key)
+            self.values[c], self.values[s] = math.cos(r), math.sin(r)
+            self.pairs.append(trig.TrigPair(sp.Symbol(f"rpy{i}", real=True), c, s))
+        return self.by_angle[key]
+
+    def rpy(self, rpy_deg: tuple[float, float, float]) -> sp.Matrix:
+        """URDF's fixed rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` of ``rpy_deg`` [deg]."""
+        roll, pitch, yaw = (self.cos_sin(a) for a in rpy_deg)
+        return rotation("z", *yaw) * rotation("y", *pitch) * rotation("x", *roll)
 
 
 def skew(v: sp.Matrix) -> sp.Matrix:
@@ -203,6 +222,8 @@ class Chain:
     gravity_dir: sp.Matrix = field(default_factory=lambda: sp.Matrix([0, 0, 1]))
     #: the prismatic joints' coordinates (they enter as themselves, not through a pair)
     prismatic: list[sp.Symbol] = field(default_factory=list)
+    #: the constants of the fixed rotations of rpy_deg elements
+    fixed_angles: FixedAngles = field(default_factory=lambda: FixedAngles())
 
     def value(self, q: Quantity | None) -> sp.Expr:
         """A description quantity as a SymPy expression (0 if absent)."""
@@ -323,16 +344,16 @@ def build_chain(desc: Description) -> Chain:
                 o = o + R * a_local * th
             elif not (eliminate and jpos == 0):
                 pr = pair_of[th]
-                R = R * rotation(el.axis, pr.c, pr.s)
+                R = (R * rotation(el.axis, pr.c, pr.s)).applyfunc(sp.expand)
             jpos += 1
         elif isinstance(el, Fixed):
             a = sp.pi * sp.Rational(repr(el.angle_deg)) / 180
-            R = R * rotation(el.axis, sp.cos(a), sp.sin(a))
+            R = (R * rotation(el.axis, sp.cos(a), sp.sin(a))).applyfunc(sp.expand)
         elif isinstance(el, Frame):
             if el.offset is not None:
                 o = o + R * sp.Matrix([_signed(ch, v) for v in el.offset])
             if el.rpy_deg is not None:
-                R = R * rpy_matrix(el.rpy_deg)
+                R = (R * ch.fixed_angles.rpy(el.rpy_deg)).applyfunc(sp.expand)
         elif isinstance(el, Body):
             _add_body(ch, el, R, o, T, W)
         else:
@@ -502,6 +523,7 @@ def check_names(ch: Chain) -> None:
         [str(s) for s in ch.params.values()]
         + [str(j) for j in ch.joints]
         + [str(e) for e in ch.generic]
+        + [str(c) for c in ch.fixed_angles.values]
     )
     seen: set[str] = set()
     for n in names:

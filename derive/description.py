@@ -692,7 +692,7 @@ class _Parser:
                 )
             keys = ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
             inertia = tuple(
-                self.quantity(v, f"{what}: inertia {k}", "kg m^2")
+                self.quantity(v, f"{what}: inertia {k}", "kg m^2", allow_zero=True)
                 if n < 3
                 else self.signed(v, f"{what}: inertia {k}", "kg m^2")
                 for n, (k, v) in enumerate(zip(keys, raw))
@@ -717,12 +717,25 @@ class _Parser:
             + mat[0][2] * (mat[1][0] * mat[2][1] - mat[1][1] * mat[2][0])
         )
         scale = max(abs(x) for x in (ixx, iyy, izz, ixy, ixz, iyz))
-        if not (d1 > 0 and d2 > 1e-12 * scale**2 and d3 > 1e-12 * scale**3):
+        # positive semidefinite (a thin rod has one principal moment 0), by its minors
+        tol = 1e-12
+        minors = (
+            ixx,
+            iyy,
+            izz,
+            ixx * iyy - ixy * ixy,
+            ixx * izz - ixz * ixz,
+            iyy * izz - iyz * iyz,
+            d3,
+        )
+        powers = (1, 1, 1, 2, 2, 2, 3)
+        if scale == 0 or any(mn < -tol * scale**k for mn, k in zip(minors, powers)):
             raise self.fail(
                 f"{what}: inertia [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] = "
                 f"{[ixx, iyy, izz, ixy, ixz, iyz]} kg m^2 is not positive definite "
                 "(not the inertia of a body)"
             )
+        del d1, d2
         # the principal moments must satisfy the triangle inequality (a body's mass lies in space)
         tr = ixx + iyy + izz
         # the eigenvalues of a symmetric 3x3 (closed form)
@@ -745,7 +758,8 @@ class _Parser:
             e3 = q + 2 * pp * math.cos(phi + 2 * math.pi / 3)
             eig = [e1, 3 * q - e1 - e3, e3]
         big = max(eig)
-        if big > (tr - big) * (1 + 1e-9):
+        # (to 1e-6: inertias from CAD are printed to six or eight digits)
+        if big > (tr - big) * (1 + 1e-6):
             raise self.fail(
                 f"{what}: inertia's principal moments {sorted(eig)} kg m^2 break the triangle "
                 f"inequality (the largest, {big:.6g}, exceeds the sum of the other two): not the "

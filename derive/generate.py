@@ -201,14 +201,20 @@ def specs(model: ChainModel, say: Callable[[str], None]) -> tuple[list[emit.Func
     nj, n, m = len(theta_syms), len(q), len(model.elastic)
     trig = tuple(
         (x, f)
-        for pr in model.pairs
+        for pr in model.chain.pairs
         for x, f in ((pr.c, sp.cos(pr.angle)), (pr.s, sp.sin(pr.angle)))
     )
     jn = ", ".join(map(str, theta_syms))
     inp_q = emit.Input("q", tuple(q), "coordinates " + ", ".join(map(str, q)) + " [rad, m]", trig)
     inp_th = emit.Input("theta", tuple(theta_syms), f"joint angles {jn} [rad]", trig)
     inp_qd = emit.Input("qd", tuple(qd), "velocities of q [rad/s, m/s]")
-    inp_p = emit.Input("p", tuple(p), "parameters, METADATA['parameters'] order (SI units)")
+    # the fixed rotations' cosines and sines (chain.FixedAngles): constants beside p
+    constants = tuple(
+        (sym, sp.Float(repr(v), 17)) for sym, v in model.chain.fixed_angles.values.items()
+    )
+    inp_p = emit.Input(
+        "p", tuple(p), "parameters, METADATA['parameters'] order (SI units)", constants
+    )
     inp_tau = emit.Input(
         "tau",
         tuple(sp.Symbol(f"tau_{j}", real=True) for j in theta_syms),

@@ -52,7 +52,8 @@ class ChainModel:
         self.chain: Chain = build_chain(desc)
         check_names(self.chain)
         ch = self.chain
-        self.pairs = ch.pairs
+        # (the joints' pairs, and those of the fixed rotations' constants: c^2 + s^2 = 1 each)
+        self.pairs = ch.pairs + ch.fixed_angles.pairs
         self.p = [ch.params[p.name] for p in desc.parameters]
         self.joints = list(ch.joints)
         self.notes: list[str] = []

@@ -277,7 +277,7 @@ def _check_physical(I: np.ndarray, what: str) -> None:
         raise UrdfError(
             f"{what}: principal moments {eig.tolist()} kg m^2: not positive semidefinite"
         )
-    if eig[2] > (eig[0] + eig[1]) * (1 + 1e-9) + 1e-12 * scale:
+    if eig[2] > (eig[0] + eig[1]) * (1 + 1e-6) + 1e-12 * scale:
         raise UrdfError(
             f"{what}: principal moments {eig.tolist()} kg m^2 break the triangle inequality"
         )
