@@ -425,7 +425,9 @@ def test_every_option_changes_the_answer_or_is_refused(capsys, command, tmp_path
     """
     base_argv, variants = VARIANTS[command]
     monkeypatch.chdir(tmp_path)  # (a --plot writes there)
-    assert set(variants) | FORMAT_ONLY == _options(command) | FORMAT_ONLY, "every option in the table"
+    assert set(variants) | FORMAT_ONLY == _options(command) | FORMAT_ONLY, (
+        "every option in the table"
+    )
     code, base = _answer(capsys, base_argv)
     assert code == 0
     for option, argv in variants.items():

@@ -332,12 +332,22 @@ def test_bodies_rotations_and_deflections_are_coordinates_in_the_metadata(tmp_pa
     """A body at a flexible tip adds its rotations (zero-compliance ones dropped: no GJ, no
     twist), an elastic joint followed by inertia its deflection, in rad."""
     text = ELASTIC_JOINT.format(
-        k=400.0, Jm=0.5, Jb=0.02, link='[[chain]]\nlink = "arm"\nlength = 0.5\nEI = 30.0\n'
+        k=400.0,
+        Jm=0.5,
+        Jb=0.02,
+        link='[[chain]]\nlink = "arm"\nlength = 0.5\nEI = 30.0\n'
         '[[chain]]\nbody = "tip"\nmass = 0.3\ninertia = [0.001, 0.001, 0.001, 0.0, 0.0, 0.0]',
     )
     model = flexmodel.load_model(_write(tmp_path, text))
     info = {c.name: c for c in model.metadata.coordinates}
-    assert [c for c in model.coordinates] == ["qm", "qm_d", "arm_x1", "arm_y1", "arm_rx1", "arm_ry1"]
+    assert [c for c in model.coordinates] == [
+        "qm",
+        "qm_d",
+        "arm_x1",
+        "arm_y1",
+        "arm_rx1",
+        "arm_ry1",
+    ]
     assert info["qm_d"].unit == "rad" and info["qm_d"].joint == "qm"
     assert info["arm_rx1"].unit == "rad" and info["arm_rx1"].direction == "rx"
     assert model.metadata.joint("qm").stiffness == "k"
@@ -389,7 +399,7 @@ axis = "z"
             '[[chain]]\njoint = "q2"\naxis = "z"\ndamping = 1.0',
             r"joint 'q2': damping needs stiffness \[N m/rad\]",
         ),
-        ('[[chain]]\noffset = [0.1, 0.2]', r"chain element 2: offset must be a list of 3 values"),
+        ("[[chain]]\noffset = [0.1, 0.2]", r"chain element 2: offset must be a list of 3 values"),
         ('[[chain]]\nrpy_deg = [0.0, "x", 1.0]', r"chain element 2: rpy_deg must be three"),
     ],
 )
@@ -400,7 +410,9 @@ def test_bad_elements_are_refused_naming_element_and_key(extra, message):
 
 def test_a_bare_body_at_a_flexible_tip_is_refused(tmp_path):
     """Its rotations would be coordinates without inertia: the derivation says so."""
-    text = _BASE + '[[chain]]\nlink = "l"\nlength = 0.5\nEI = 10.0\n[[chain]]\nbody = "b"\nmass = 1.0'
+    text = (
+        _BASE + '[[chain]]\nlink = "l"\nlength = 0.5\nEI = 10.0\n[[chain]]\nbody = "b"\nmass = 1.0'
+    )
     with pytest.raises(ConfigurationError, match=r"body 'b' is carried by the tip .* no inertia"):
         flexmodel.load_model(_write(tmp_path, text))
 

@@ -279,7 +279,9 @@ def test_models_json_lists_the_shipped_models(capsys):
     assert main(["models", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     names = [m["name"] for m in out["models"]]
-    assert names == sorted(flexmodel.shipped_models()) == ["arm3", "flebot2", "reach3", "single_link"]
+    assert (
+        names == sorted(flexmodel.shipped_models()) == ["arm3", "flebot2", "reach3", "single_link"]
+    )
     fl = next(m for m in out["models"] if m["name"] == "flebot2")
     assert fl["subsystems"]["horizontal"]["coordinates"] == ["theta1", "w2", "w3"]
     assert fl["subsystems"]["horizontal"]["configuration_dimension"] == 2

@@ -59,6 +59,7 @@ Conventions a URDF importer has to match (each one checked in ``_selfcheck``)
   first; panda_shuffled.urdf is shuffled).  ``<transmission>`` elements
   contain nested ``<joint name=...>`` tags that are not joints (kinova.urdf).
 """
+
 from __future__ import annotations
 
 import math
@@ -79,8 +80,14 @@ CASES: dict[str, dict] = {
     "ur5.urdf": dict(
         tip="tool0",
         locked={},
-        chain=["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
-               "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"],
+        chain=[
+            "shoulder_pan_joint",
+            "shoulder_lift_joint",
+            "elbow_joint",
+            "wrist_1_joint",
+            "wrist_2_joint",
+            "wrist_3_joint",
+        ],
     ),
     "panda.urdf": dict(
         tip="panda_hand_tcp",
@@ -99,18 +106,27 @@ CASES: dict[str, dict] = {
     ),
     "baxter.urdf": dict(
         tip="left_gripper",
-        locked={name: 0.0 for name in
-                ["head_pan"]
-                + [f"right_{j}" for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2")]
-                + ["r_gripper_l_finger_joint", "r_gripper_r_finger_joint",
-                   "l_gripper_l_finger_joint", "l_gripper_r_finger_joint"]},
+        locked={
+            name: 0.0
+            for name in ["head_pan"]
+            + [f"right_{j}" for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2")]
+            + [
+                "r_gripper_l_finger_joint",
+                "r_gripper_r_finger_joint",
+                "l_gripper_l_finger_joint",
+                "l_gripper_r_finger_joint",
+            ]
+        },
         chain=[f"left_{j}" for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2")],
     ),
     "finger_edu.urdf": dict(
         tip="finger_tip_link",
         locked={},
-        chain=["finger_base_to_upper_joint", "finger_upper_to_middle_joint",
-               "finger_middle_to_lower_joint"],
+        chain=[
+            "finger_base_to_upper_joint",
+            "finger_upper_to_middle_joint",
+            "finger_middle_to_lower_joint",
+        ],
     ),
     "borinot_flying_arm_2.urdf": dict(
         tip="flying_arm_2__ee",
@@ -138,6 +154,7 @@ class JointNameError(ValueError):
 # URDF text helpers (xml only, no Pinocchio)
 # ----------------------------------------------------------------------------
 
+
 def _urdf_joints(urdf_path) -> dict[str, ET.Element]:
     """Top-level <joint> elements by name (nested transmission <joint> tags excluded)."""
     root = ET.parse(str(urdf_path)).getroot()
@@ -150,7 +167,11 @@ def _mimic_map(urdf_path) -> dict[str, tuple[str, float, float]]:
     for name, j in _urdf_joints(urdf_path).items():
         m = j.find("mimic")
         if m is not None and j.get("type") != "fixed":
-            out[name] = (m.get("joint"), float(m.get("multiplier", 1.0)), float(m.get("offset", 0.0)))
+            out[name] = (
+                m.get("joint"),
+                float(m.get("multiplier", 1.0)),
+                float(m.get("offset", 0.0)),
+            )
     return out
 
 
@@ -173,17 +194,19 @@ def random_configuration(urdf_path, names, rng) -> dict[str, float]:
 # Pinocchio reference
 # ----------------------------------------------------------------------------
 
+
 def _set_coordinate(model, qvec, jid, value, name):
     jm = model.joints[jid]
-    if jm.nq == 1 and jm.nv == 1:          # revolute / prismatic (aligned or not)
+    if jm.nq == 1 and jm.nv == 1:  # revolute / prismatic (aligned or not)
         qvec[jm.idx_q] = value
-    elif jm.nq == 2 and jm.nv == 1:        # continuous: JointModelRUB* stores (cos, sin)
+    elif jm.nq == 2 and jm.nv == 1:  # continuous: JointModelRUB* stores (cos, sin)
         qvec[jm.idx_q] = math.cos(value)
         qvec[jm.idx_q + 1] = math.sin(value)
     else:
         raise JointNameError(
             f"joint {name!r} is a {jm.shortname()} (nq={jm.nq}, nv={jm.nv}); "
-            "only revolute, continuous and prismatic joints are supported")
+            "only revolute, continuous and prismatic joints are supported"
+        )
 
 
 def _joint_id(model, name, path, role):
@@ -195,12 +218,20 @@ def _joint_id(model, name, path, role):
         movable = [model.names[i] for i in range(1, model.njoints)]
         raise JointNameError(
             f"{role} names joint {name!r}, which is not a movable joint of {Path(path).name}: "
-            f"{why}; movable joints: {movable}")
+            f"{why}; movable joints: {movable}"
+        )
     return model.getJointId(name)
 
 
-def chain_dynamics(urdf_path, q: dict[str, float], locked: dict[str, float] | None = None,
-                   gravity: float = 9.80665, tip: str | None = None, *, mimic: bool = False):
+def chain_dynamics(
+    urdf_path,
+    q: dict[str, float],
+    locked: dict[str, float] | None = None,
+    gravity: float = 9.80665,
+    tip: str | None = None,
+    *,
+    mimic: bool = False,
+):
     """Joint-space inertia matrix and generalised gravity of a URDF chain, by Pinocchio.
 
     Parameters
@@ -248,7 +279,8 @@ def chain_dynamics(urdf_path, q: dict[str, float], locked: dict[str, float] | No
         if name in mimics:
             raise JointNameError(
                 f"joint {name!r} mimics {mimics[name][0]!r} (mimic=True): it has no coordinate; "
-                "give or lock its primary joint instead")
+                "give or lock its primary joint instead"
+            )
 
     if tip is not None:
         if not model.existFrame(tip, pin.FrameType.BODY):
@@ -265,7 +297,8 @@ def chain_dynamics(urdf_path, q: dict[str, float], locked: dict[str, float] | No
             if name in q:
                 raise JointNameError(
                     f"joint {name!r} is not on the chain from the root to {tip!r}; it is locked "
-                    "(at 0, or give its value in locked), so it must not be in q")
+                    "(at 0, or give its value in locked), so it must not be in q"
+                )
             locked[name] = 0.0
             ids[name] = i
 
@@ -273,7 +306,7 @@ def chain_dynamics(urdf_path, q: dict[str, float], locked: dict[str, float] | No
     for name, value in locked.items():
         _set_coordinate(model, qref, ids[name], float(value), name)
     lock_ids = {ids[name] for name in locked}
-    for name, (primary, _, _) in mimics.items():     # a mimic joint goes with its primary
+    for name, (primary, _, _) in mimics.items():  # a mimic joint goes with its primary
         if primary in locked:
             lock_ids.add(model.getJointId(name))
     lock_ids = sorted(lock_ids)
@@ -294,7 +327,7 @@ def chain_dynamics(urdf_path, q: dict[str, float], locked: dict[str, float] | No
         _set_coordinate(reduced, qv, reduced.getJointId(n), float(q[n]), n)
     data = reduced.createData()
     M = np.array(pin.crba(reduced, data, qv), dtype=float)
-    M = np.triu(M) + np.triu(M, 1).T          # CRBA fills (at least) the upper triangle
+    M = np.triu(M) + np.triu(M, 1).T  # CRBA fills (at least) the upper triangle
     g = np.array(pin.computeGeneralizedGravity(reduced, data, qv), dtype=float).copy()
     return names, M, g
 
@@ -302,6 +335,7 @@ def chain_dynamics(urdf_path, q: dict[str, float], locked: dict[str, float] | No
 # ----------------------------------------------------------------------------
 # A second, numpy-only reading of the URDF (used by _selfcheck only)
 # ----------------------------------------------------------------------------
+
 
 def _vec(text, n=3):
     if text is None:
@@ -311,7 +345,14 @@ def _vec(text, n=3):
 
 def _rot_rpy(rpy):
     r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r),
+        math.sin(r),
+        math.cos(p),
+        math.sin(p),
+        math.cos(y),
+        math.sin(y),
+    )
     Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
     Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
     Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
@@ -345,7 +386,7 @@ def _numpy_chain_dynamics(urdf_path, q, locked, gravity=9.80665):
     assert len(roots) == 1, roots
     names = list(q)
     value = {**{j.get("name"): 0.0 for j in joints}, **locked, **q}
-    pose = {roots[0]: (np.eye(3), np.zeros(3), [])}   # R, p, [(chain index, axis_w, point_w, type)]
+    pose = {roots[0]: (np.eye(3), np.zeros(3), [])}  # R, p, [(chain index, axis_w, point_w, type)]
     by_parent = {}
     for j in joints:
         by_parent.setdefault(j.find("parent").get("link"), []).append(j)
@@ -383,7 +424,9 @@ def _numpy_chain_dynamics(urdf_path, q, locked, gravity=9.80665):
         m = float(inert.find("mass").get("value"))
         xyz, rpy = _origin(inert)
         I = inert.find("inertia")
-        ixx, ixy, ixz, iyy, iyz, izz = (float(I.get(k, 0.0)) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
+        ixx, ixy, ixz, iyy, iyz, izz = (
+            float(I.get(k, 0.0)) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+        )
         Ic = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
         Rc = R @ _rot_rpy(rpy)
         Iw = Rc @ Ic @ Rc.T
@@ -404,6 +447,7 @@ def _numpy_chain_dynamics(urdf_path, q, locked, gravity=9.80665):
 # self-check
 # ----------------------------------------------------------------------------
 
+
 def _double_pendulum_closed_form(urdf_path, th1, th2, g0):
     """Hand-derived M, g of the double pendulum (both axes +x, no rpy anywhere).
 
@@ -423,8 +467,11 @@ def _double_pendulum_closed_form(urdf_path, th1, th2, g0):
 
     def inertial(name):
         el = L[name].find("inertial")
-        return (float(el.find("mass").get("value")), _vec(el.find("origin").get("xyz"))[1:],
-                float(el.find("inertia").get("ixx")))
+        return (
+            float(el.find("mass").get("value")),
+            _vec(el.find("origin").get("xyz"))[1:],
+            float(el.find("inertia").get("ixx")),
+        )
 
     m1, a, I1 = inertial("link1")
     m2, b, I2 = inertial("link2")
@@ -435,13 +482,21 @@ def _double_pendulum_closed_form(urdf_path, th1, th2, g0):
         return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
 
     e = d + rot(th2, b)
-    M = np.array([[I1 + m1 * a @ a + I2 + m2 * e @ e, I2 + m2 * (b @ b + d @ rot(th2, b))],
-                  [0.0, I2 + m2 * b @ b]])
+    M = np.array(
+        [
+            [I1 + m1 * a @ a + I2 + m2 * e @ e, I2 + m2 * (b @ b + d @ rot(th2, b))],
+            [0.0, I2 + m2 * b @ b],
+        ]
+    )
     M[1, 0] = M[0, 1]
     c1, s1 = math.cos(th1), math.sin(th1)
     c12, s12 = math.cos(th1 + th2), math.sin(th1 + th2)
-    g = g0 * np.array([m1 * (c1 * a[0] - s1 * a[1]) + m2 * (c1 * e[0] - s1 * e[1]),
-                       m2 * (c12 * b[0] - s12 * b[1])])
+    g = g0 * np.array(
+        [
+            m1 * (c1 * a[0] - s1 * a[1]) + m2 * (c1 * e[0] - s1 * e[1]),
+            m2 * (c12 * b[0] - s12 * b[1]),
+        ]
+    )
     return M, g
 
 
@@ -454,6 +509,7 @@ def _edit_urdf(src, edit):
 
 def _from_xml_text(text, q, locked=None, gravity=9.80665, tip=None):
     import tempfile
+
     with tempfile.TemporaryDirectory() as d:
         p = Path(d) / "edited.urdf"
         p.write_text(text)
@@ -479,12 +535,16 @@ def _selfcheck(seed: int = 20260101, verbose: bool = True):
         np.linalg.cholesky(M)
         assert np.all(np.isfinite(g)), fname
         names_t, M_t, g_t = chain_dynamics(path, q, tip=case["tip"])
-        assert names_t == names and np.allclose(M_t, M, atol=1e-13) and np.allclose(g_t, g, atol=1e-12), fname
+        assert (
+            names_t == names and np.allclose(M_t, M, atol=1e-13) and np.allclose(g_t, g, atol=1e-12)
+        ), fname
         names_n, M_n, g_n = _numpy_chain_dynamics(path, q, case["locked"])
         assert np.allclose(M_n, M, rtol=1e-9, atol=1e-12), (fname, np.abs(M_n - M).max())
         assert np.allclose(g_n, g, rtol=1e-9, atol=1e-11), (fname, np.abs(g_n - g).max())
-        log(f"  {fname:34s} n={len(names)}  eig(M) in [{ev.min():.3e}, {ev.max():.3e}]  "
-            f"|g|={np.linalg.norm(g):.3e}  numpy-vs-pinocchio dM={np.abs(M_n - M).max():.1e}")
+        log(
+            f"  {fname:34s} n={len(names)}  eig(M) in [{ev.min():.3e}, {ev.max():.3e}]  "
+            f"|g|={np.linalg.norm(g):.3e}  numpy-vs-pinocchio dM={np.abs(M_n - M).max():.1e}"
+        )
 
     # 2. double pendulum (continuous joints) against the hand-derived closed form
     dp = DATA_DIR / "double_pendulum_continuous.urdf"
@@ -503,6 +563,7 @@ def _selfcheck(seed: int = 20260101, verbose: bool = True):
                 lim = j.find("limit")
                 lim.set("lower", "-10")
                 lim.set("upper", "10")
+
     q = {"joint1": 2.9, "joint2": -2.2}
     _, M1, g1 = chain_dynamics(dp, q)
     _, M2, g2 = _from_xml_text(_edit_urdf(dp, to_revolute), q)
@@ -518,6 +579,7 @@ def _selfcheck(seed: int = 20260101, verbose: bool = True):
             if j.get("name") == chain[0]:
                 assert j.find("axis").get("xyz").split() == ["-1", "0", "0"]
                 j.find("axis").set("xyz", "1 0 0")
+
     q = random_configuration(fe, chain, rng)
     _, M1, g1 = chain_dynamics(fe, q)
     qf = dict(q)
@@ -525,7 +587,7 @@ def _selfcheck(seed: int = 20260101, verbose: bool = True):
     _, M2, g2 = _from_xml_text(_edit_urdf(fe, flip_first), qf)
     D = np.diag([-1.0, 1.0, 1.0])
     assert np.allclose(M1, D @ M2 @ D, atol=1e-15) and np.allclose(g1, D @ g2, atol=1e-14)
-    assert not np.allclose(g1, g2)          # the sign matters
+    assert not np.allclose(g1, g2)  # the sign matters
     log("  negative axis honoured: axis -x at q == axis +x at -q")
 
     # 5. inertial rpy: I in link axes is R I R^T, R = Rz Ry Rx.  Give every UR5
@@ -550,7 +612,9 @@ def _selfcheck(seed: int = 20260101, verbose: bool = True):
                 el.find("origin").set("rpy", " ".join(repr(float(v)) for v in rpy))
                 for k, v in zip(keys, (In[0, 0], In[0, 1], In[0, 2], In[1, 1], In[1, 2], In[2, 2])):
                     I.set(k, repr(float(v)))
+
         return edit
+
     q = random_configuration(ur5, chain, rng)
     _, M1, g1 = chain_dynamics(ur5, q)
     _, M2, g2 = _from_xml_text(_edit_urdf(ur5, random_inertial_rpy(False)), q)
@@ -565,7 +629,9 @@ def _selfcheck(seed: int = 20260101, verbose: bool = True):
     q = random_configuration(DATA_DIR / "panda.urdf", case["chain"], rng)
     a = chain_dynamics(DATA_DIR / "panda.urdf", q, case["locked"])
     b = chain_dynamics(DATA_DIR / "panda_shuffled.urdf", q, case["locked"])
-    assert a[0] == b[0] and np.allclose(a[1], b[1], atol=1e-14) and np.allclose(a[2], b[2], atol=1e-13)
+    assert (
+        a[0] == b[0] and np.allclose(a[1], b[1], atol=1e-14) and np.allclose(a[2], b[2], atol=1e-13)
+    )
     log("  panda_shuffled.urdf == panda.urdf")
 
     # 7. moving side branch with mimic: panda fingers and baxter's left gripper
@@ -588,29 +654,38 @@ def _selfcheck(seed: int = 20260101, verbose: bool = True):
         assert names == chain + fingers, names
         assert np.linalg.eigvalsh(M).min() > 0
         names_n, M_n, g_n = _numpy_chain_dynamics(path, {n: q_ind[n] for n in names}, locked)
-        assert np.allclose(M_n, M, rtol=1e-9, atol=1e-12) and np.allclose(g_n, g, rtol=1e-9, atol=1e-11)
+        assert np.allclose(M_n, M, rtol=1e-9, atol=1e-12) and np.allclose(
+            g_n, g, rtol=1e-9, atol=1e-11
+        )
         # mimic=True: projection S^T M S, S^T g
         # (with mimic=True a mimic joint has no coordinate: it is never named in locked)
         locked_m = {k: v for k, v in locked.items() if k not in mm}
         names_m, M_m, g_m = chain_dynamics(path, {**qa, fingers[0]: s}, locked_m, mimic=True)
         assert names_m == chain + fingers[:1], names_m
         S = np.zeros((len(names), len(names_m)))
-        S[:len(names_m), :] = np.eye(len(names_m))
+        S[: len(names_m), :] = np.eye(len(names_m))
         S[-1, -1] = mult
         assert np.allclose(M_m, S.T @ M @ S, atol=1e-13), np.abs(M_m - S.T @ M @ S).max()
         assert np.allclose(g_m, S.T @ g, atol=1e-12)
         # locking the primary with mimic=True locks the mimic joint with it
         names_l, M_l, g_l = chain_dynamics(path, qa, {**locked_m, fingers[0]: s}, mimic=True)
-        _, M_i, g_i = chain_dynamics(path, qa, {**locked, fingers[0]: s, fingers[1]: mult * s + off})
-        assert names_l == chain and np.allclose(M_l, M_i, atol=1e-13) and np.allclose(g_l, g_i, atol=1e-12)
+        _, M_i, g_i = chain_dynamics(
+            path, qa, {**locked, fingers[0]: s, fingers[1]: mult * s + off}
+        )
+        assert (
+            names_l == chain
+            and np.allclose(M_l, M_i, atol=1e-13)
+            and np.allclose(g_l, g_i, atol=1e-12)
+        )
         log(f"  {fname}: side branch {fingers} (mimic x{mult:+g}) -> mimic=True is S^T M S")
 
     # 8. locked values move the merged bodies: panda fingers open vs closed differ
     case = CASES["panda.urdf"]
     q = random_configuration(DATA_DIR / "panda.urdf", case["chain"], rng)
     _, Mc, _ = chain_dynamics(DATA_DIR / "panda.urdf", q, case["locked"])
-    _, Mo, _ = chain_dynamics(DATA_DIR / "panda.urdf", q,
-                              {"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04})
+    _, Mo, _ = chain_dynamics(
+        DATA_DIR / "panda.urdf", q, {"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04}
+    )
     assert not np.allclose(Mc, Mo, rtol=0, atol=1e-9)
 
     # 9. errors
@@ -621,20 +696,37 @@ def _selfcheck(seed: int = 20260101, verbose: bool = True):
             assert text in str(exc), (text, str(exc))
             return
         raise AssertionError(f"no JointNameError ({text})")
+
     kin = DATA_DIR / "kinova.urdf"
     qk = {n: 0.1 for n in CASES["kinova.urdf"]["chain"]}
     raises(lambda: chain_dynamics(kin, {**qk, "no_such_joint": 0.0}), "'no_such_joint'")
     raises(lambda: chain_dynamics(kin, qk, {"j2s6s200_joint_finger_1": 0.0}), "fixed joint")
-    raises(lambda: chain_dynamics(kin, {k: v for k, v in qk.items() if k != "j2s6s200_joint_3"}),
-           "no value")
+    raises(
+        lambda: chain_dynamics(kin, {k: v for k, v in qk.items() if k != "j2s6s200_joint_3"}),
+        "no value",
+    )
     raises(lambda: chain_dynamics(kin, qk, {"j2s6s200_joint_3": 0.2}), "both")
     raises(lambda: chain_dynamics(kin, qk, tip="no_such_link"), "not a link")
-    raises(lambda: chain_dynamics(DATA_DIR / "panda.urdf", {**{n: 0.0 for n in CASES["panda.urdf"]["chain"]},
-                                                          "panda_finger_joint1": 0.0}, tip="panda_hand"),
-           "not on the chain")
-    raises(lambda: chain_dynamics(DATA_DIR / "panda.urdf", {n: 0.0 for n in CASES["panda.urdf"]["chain"]},
-                                  {"panda_finger_joint2": 0.0}, mimic=True), "mimics")
-    log("  errors: unknown joint, fixed joint, missing q, q&locked overlap, bad tip, off-chain q, mimic")
+    raises(
+        lambda: chain_dynamics(
+            DATA_DIR / "panda.urdf",
+            {**{n: 0.0 for n in CASES["panda.urdf"]["chain"]}, "panda_finger_joint1": 0.0},
+            tip="panda_hand",
+        ),
+        "not on the chain",
+    )
+    raises(
+        lambda: chain_dynamics(
+            DATA_DIR / "panda.urdf",
+            {n: 0.0 for n in CASES["panda.urdf"]["chain"]},
+            {"panda_finger_joint2": 0.0},
+            mimic=True,
+        ),
+        "mimics",
+    )
+    log(
+        "  errors: unknown joint, fixed joint, missing q, q&locked overlap, bad tip, off-chain q, mimic"
+    )
 
     # 10. gravity magnitude scales g linearly, leaves M alone
     q = random_configuration(ur5, CASES["ur5.urdf"]["chain"], rng)
