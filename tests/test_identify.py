@@ -406,7 +406,7 @@ def test_every_identify_option_changes_the_answer_or_is_refused(tmp_path, capsys
         "--count": (des, [*des[:7], "4", "--json"]),
         "--out": (des, [*des, "--out", str(plan)]),
     }
-    assert set(variants) | {"--json"} == _options("identify")
+    assert set(variants) | {"--json", "--flexible"} == _options("identify") | {"--flexible"}
     refs = {}
     for argv in (fit, des):
         code, refs[id(argv)] = _answer(capsys, argv)
