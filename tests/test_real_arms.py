@@ -446,3 +446,54 @@ def test_commands_run_on_a_description_with_every_element(tmp_path):
     assert main(["models", "--model", str(path)]) == 0
     assert main(["modes", "--model", str(path), "--subsystem", sub, *cfg, "--json"]) == 0
     assert os.path.exists(path)
+
+
+PRISMATIC = textwrap.dedent(
+    """
+    name = "slider"
+    [parameters]
+    EI = { value = 30.0, unit = "N m^2", doc = "link bending stiffness" }
+    [[chain]]
+    joint = "q1"
+    axis = "z"
+    inertia = 0.1
+    servo_gain = 10.0
+    [[chain]]
+    fixed = "y"
+    angle_deg = 90
+    [[chain]]
+    joint = "d2"
+    type = "prismatic"
+    axis = "z"
+    inertia = 2.0
+    servo_gain = 50.0
+    [[chain]]
+    body = "carriage"
+    mass = 1.5
+    inertia = [0.01, 0.01, 0.01, 0.0, 0.0, 0.0]
+    [[chain]]
+    link = "l1"
+    length = 0.5
+    EI = "EI"
+    tip_mass = 0.3
+    """
+)
+
+
+def test_a_prismatic_configuration_variable_is_in_metres_and_never_scanned(tmp_path, capsys):
+    """modes takes the prismatic joint in metres (the carriage at 0.3 m: the hub's inertia
+    0.1 + 1.5 (0.3^2) + 0.01 + 0.3 (0.8^2), a closed form); singular and lines, which scan
+    angles on the torus, refuse to vary it (exit 2, one line), never scan metres as angles."""
+    from flexmodel.face.cli import main
+
+    path = _write(tmp_path, PRISMATIC)
+    model = flexmodel.load_model(path)
+    assert model.metadata.coordinate("d2").unit == "m"
+    M = np.array(model.function("M_lin_full")(np.array([0.0, 0.3]), model.Params().vector()))
+    assert M[0, 0] == pytest.approx(0.1 + 1.5 * 0.3**2 + 0.01 + 0.3 * 0.8**2, rel=1e-14)
+    assert main(["modes", "--model", str(path), "--d2", "0.3", "--json"]) == 0
+    assert '"d2_m": 0.3' in capsys.readouterr().out
+    for command in ("singular", "lines"):
+        assert main([command, "--model", str(path)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "prismatic joint d2 [m] cannot vary" in err[0], err

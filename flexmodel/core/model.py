@@ -26,7 +26,7 @@ from flexmodel.core.metadata import ModelMetadata, read_metadata
 from flexmodel.core.params import Parameters, parameters_class
 from flexmodel.core.plane import Plane
 from flexmodel.core.subsystem import Config, Modes, Subsystem
-from flexmodel.core.validation import check_angle
+from flexmodel.core.validation import check_angle, check_scalar
 
 __all__ = [
     "Model",
@@ -242,8 +242,8 @@ class Model:
         Raises
         ------
         ConfigurationError
-            If the model depends on more than two angles and ``vary`` is not given, or the
-            joints are invalid.
+            If the model depends on more than two angles and ``vary`` is not given, the
+            joints are invalid, or a prismatic joint would vary.
         ParameterError
             If a fixed angle is not finite.
         """
@@ -255,7 +255,22 @@ class Model:
                     "(vary two of them, fix the others)"
                 )
             vary = self.configuration
-        fixed = tuple((j, check_angle(j, v)) for j, v in (fix or {}).items())
+        prismatic = [j for j in vary if self.metadata.joint(j).type == "prismatic"]
+        if prismatic:
+            raise ConfigurationError(
+                f"model {self.name}: the prismatic joint {prismatic[0]} [m] cannot vary in a "
+                "slice: singular sets, lines and maps scan joint angles on the torus; fix it "
+                f"({prismatic[0]} in fix, --fix {prismatic[0]}=M) and vary revolute joints only"
+            )
+        fixed = tuple(
+            (
+                j,
+                check_scalar(v, j, "m")
+                if self.metadata.joint(j).type == "prismatic"
+                else check_angle(j, v),
+            )
+            for j, v in (fix or {}).items()
+        )
         return Plane(self, tuple(vary), fixed)
 
     def theta(self, config: Config, require: Sequence[str] = ()) -> np.ndarray:

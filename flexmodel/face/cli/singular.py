@@ -56,7 +56,10 @@ def _modes(args: argparse.Namespace, sub: Any, out: dict[str, Any]) -> tuple[int
 
 
 def _add_singular(subparsers: C.Subparsers, model: Model) -> None:
-    plane = model.plane() if len(model.configuration) <= 2 else None
+    try:
+        plane = model.plane() if len(model.configuration) <= 2 else None
+    except ConfigurationError:  # (a prismatic configuration variable: said when the command runs)
+        plane = None
     first = plane.vary[0] if plane is not None and len(plane.vary) == 2 else None
     p = subparsers.add_parser(
         "singular",
