@@ -170,9 +170,9 @@ def test_frequencies_against_a_frame_finite_element_model(tmp_path, text):
 def test_the_rigid_limit_equals_pinocchio(tmp_path):
     """At zero elastic coordinates, M_full's joint block (motor inertias included) and g_full
     equal Pinocchio's CRBA and generalised gravity of the robot as URDF, to 1e-10."""
-    pin_rigid = pytest.importorskip(
-        "independent.pinocchio_rigid", reason="the pinocchio test needs Pinocchio (pip install pin)"
-    )
+    pytest.importorskip("pinocchio", reason="the pinocchio test needs Pinocchio (pip install pin)")
+    from independent import pinocchio_rigid as pin_rigid
+
     model = flexmodel.load_model(_write(tmp_path, RICH))
     nj, n = len(model.metadata.joints), len(model.metadata.coordinates)
     p = model.Params().vector()
