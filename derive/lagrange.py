@@ -92,10 +92,42 @@ class ChainModel:
             return mat.applyfunc(self.simplify)
         return sp.Matrix(mat.rows, mat.cols, out)
 
+    def _compliance_normal(self):  # type: ignore[no-untyped-def]
+        """:meth:`simplify` in the ring, for the compliance of the newer chains.
+
+        The compliance is linear in the flexibilities ``1/EI``, ``1/GJ``, ``1/k``: each
+        ``1/p`` of a parameter (or number) stands for a generator of its own, so every entry
+        is a polynomial and its normal form is the ring's (``trig.PolyForm``), far cheaper
+        than SymPy's ``expand`` of the same products. The same normal form; an entry outside
+        the ring takes :meth:`simplify`. (The chains of the first format keep the expression
+        path, and their generated modules stay byte for byte the same.)
+        """
+        ch = self.chain
+        inverse = {1 / p: sp.Symbol(f"_inv_{p}", positive=True) for p in ch.params.values()}
+        back = {v: k for k, v in inverse.items()}
+        gens: set[sp.Symbol] = set(ch.params.values()) | set(inverse.values())
+        for pr in self.pairs:
+            gens |= {pr.c, pr.s}
+        pf = trig.PolyForm(sorted(gens, key=str), self.pairs)
+
+        def normal(e: sp.Expr) -> sp.Expr:
+            try:
+                poly = pf.poly(e.xreplace(inverse))  # (the ring expands: no SymPy expand)
+            except (ValueError, TypeError, sp.PolificationFailed):
+                return self.simplify(e)
+            return pf.expr(pf.reduce(poly)).xreplace(back)
+
+        return normal
+
     def _setup_coordinates(self) -> None:
         ch = self.chain
         generic = list(ch.generic)
-        Cg = beams.relative_compliance(ch, self.simplify) if generic else sp.zeros(0, 0)
+        simplify = (
+            self._compliance_normal()
+            if (ch.rotation_frames or ch.fixed_angles.values)
+            else self.simplify
+        )
+        Cg = beams.relative_compliance(ch, simplify) if generic else sp.zeros(0, 0)
         # (their entries are polynomials: normalised in the ring, as a whole matrix)
         moment_names, Wg = beams.root_moment_rows(ch, _as_is)
         Wg = self.normal_matrix(Wg)
