@@ -774,8 +774,13 @@ def _remove_beam(mass: _Mass, rho: float, L: float, N: int, what: str) -> _Mass:
         if out.m < -1e-9 * mass.m:
             raise UrdfError(f"{what}: mass_per_length takes more mass than the link's inertial has")
         return _Mass()
-    _check_physical(out.body()[2], f"{what}: the inertial less the beam's lumped masses")
-    return out
+    # what is left of the inertia is rounding where it is below the scale of what was taken out
+    m, c, I = out.body()
+    noise = 1e3 * np.finfo(float).eps * float(np.trace(mass.S) + mass.m * L * L)
+    I = np.where(np.abs(I) <= noise, 0.0, I)
+    _check_physical(I, f"{what}: the inertial less the beam's lumped masses")
+    Sc = np.trace(I) / 2 * np.eye(3) - I
+    return _Mass(m, m * c, Sc + m * np.outer(c, c))
 
 
 def _align(t: np.ndarray) -> np.ndarray:

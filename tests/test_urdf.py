@@ -331,3 +331,19 @@ def test_flexible_is_refused_for_a_model_that_is_not_a_urdf(capsys):
         assert main([command, "--model", "flebot2", "--flexible", "x.toml"]) == 2, command
         err = capsys.readouterr().err
         assert "for a URDF" in err, (command, err)
+
+
+def test_a_description_with_every_element_round_trips(tmp_path):
+    """test_real_arms.RICH (bodies, rpy, a tilted elastic axis, a prismatic joint, a link with
+    distributed mass carrying a body: its URDF inertial less the lumped beam leaves the body)
+    exported and imported again: every Function equal to 1e-12."""
+    from test_real_arms import RICH
+
+    src = tmp_path / "rich.toml"
+    src.write_text(RICH)
+    out = tmp_path / "rich.urdf"
+    assert main(["export-urdf", "--model", str(src), "--out", str(out)]) == 0
+    back = tmp_path / "back"
+    back.mkdir()
+    model = _import(back, out, (tmp_path / "rich.flex.toml").read_text())
+    _functions_equal(flexmodel.load_model(src), model)
