@@ -705,19 +705,17 @@ class _Parser:
         return float(self.params[q].value) if isinstance(q, str) else float(q)
 
     def check_inertia(self, inertia: tuple, what: str) -> None:
-        """An inertia tensor must be physical: positive definite, triangle inequality."""
+        """An inertia tensor must be physical: positive semidefinite, triangle inequality."""
         ixx, iyy, izz, ixy, ixz, iyz = (self.value_of(v) for v in inertia)
         mat = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]
-        # principal minors (Sylvester) for positive definiteness
-        d1 = ixx
-        d2 = ixx * iyy - ixy * ixy
         d3 = (
             mat[0][0] * (mat[1][1] * mat[2][2] - mat[1][2] * mat[2][1])
             - mat[0][1] * (mat[1][0] * mat[2][2] - mat[1][2] * mat[2][0])
             + mat[0][2] * (mat[1][0] * mat[2][1] - mat[1][1] * mat[2][0])
         )
         scale = max(abs(x) for x in (ixx, iyy, izz, ixy, ixz, iyz))
-        # positive semidefinite (a thin rod has one principal moment 0), by its minors
+        # positive semidefinite (a thin rod has one principal moment 0), by all its principal
+        # minors
         tol = 1e-12
         minors = (
             ixx,
@@ -735,7 +733,6 @@ class _Parser:
                 f"{[ixx, iyy, izz, ixy, ixz, iyz]} kg m^2 is not positive definite "
                 "(not the inertia of a body)"
             )
-        del d1, d2
         # the principal moments must satisfy the triangle inequality (a body's mass lies in space)
         tr = ixx + iyy + izz
         # the eigenvalues of a symmetric 3x3 (closed form)

@@ -221,11 +221,18 @@ class ChainModel:
         """The symbols ``c, s`` a joint angle enters through."""
         return {pr.angle: {pr.c, pr.s} for pr in self.pairs}
 
-    @property
+    @cached_property
     def factored(self) -> bool:
-        """Whether ``M(q)`` is generated as its factors ``G^T W G + diag(Ia)`` (a chain with
-        bodies: their inertia makes the expanded entries of ``M(q)`` large)."""
-        return bool(self.chain.bodies)
+        """Whether ``M(q)`` is generated as its factors ``G^T W G + diag(Ia)``: a chain with
+        bodies (their inertia makes the expanded entries of ``M(q)`` large) whose velocity
+        rows are polynomials of the ring (not one with a fixed angle's ``sqrt(3)``)."""
+        if not self.chain.bodies:
+            return False
+        try:
+            _ = self.kinematics  # (its velocity rows, built once)
+        except ValueError:
+            return False
+        return True
 
     @cached_property
     def kinematics(self) -> tuple[trig.PolyForm, list[list], dict[tuple[int, int], object]]:
@@ -333,8 +340,8 @@ class ChainModel:
     @cached_property
     def M_full(self) -> sp.Matrix:
         """Inertia matrix M(q), n x n."""
-        try:
-            return self._M_full_in_the_ring()
+        try:  # G^T W G + diag(Ia) in exact polynomial arithmetic (the same normal form)
+            return self._M_from_kinematics(at_rest=False)
         except ValueError:  # a term outside the rational polynomials (a fixed angle's sqrt(3))
             return self._M_full_as_expressions()
 
@@ -371,60 +378,6 @@ class ChainModel:
             raise ValueError("a joint angle outside its pair")
         return trig.PolyForm(sorted(syms, key=str), self.pairs)
 
-    def _M_full_in_the_ring(self) -> sp.Matrix:
-        """M(q) = sum m J^T J + diag(Ia) in exact polynomial arithmetic (``trig.PolyForm``).
-
-        The same matrix as the expression path (the normal form is unique); each
-        product is a product of sparse polynomials instead of an ``expand``.
-        """
-        n = len(self.q)
-        masses = self.positions()
-        inertias = [self.chain.inertia(j) for j in self.desc.joints]
-        bodies = self.body_maps()
-        pf = self._polyform(
-            [m for m, _, _ in masses]
-            + [x for _, p, _ in masses for x in p]
-            + inertias
-            + [x for b in bodies for x in (*b.p, *b.A, *b.h, *b.S, b.mass)]
-        )
-        zero = pf.ring.zero
-        M = [[zero] * n for _ in range(n)]
-        first = self.chain.first_joint_eliminated
-        axis = tuple(pf.poly(x) for x in unit_vector(self.chain.joint_axes[0])) if first else None
-        for mass, pos, _ in masses:
-            P = [pf.poly(x) for x in pos]
-            cols = []
-            for i, v in enumerate(self.q):
-                if i == 0 and axis is not None:
-                    a = axis
-                    cols.append(
-                        [
-                            a[1] * P[2] - a[2] * P[1],
-                            a[2] * P[0] - a[0] * P[2],
-                            a[0] * P[1] - a[1] * P[0],
-                        ]
-                    )
-                else:
-                    cols.append([pf.derivative(x, v) for x in P])
-            live = [i for i in range(n) if any(cols[i])]
-            m = pf.poly(mass)
-            for a_, i in enumerate(live):
-                for j in live[a_:]:
-                    M[i][j] += m * sum((x * y for x, y in zip(cols[i], cols[j])), zero)
-        for body in self.body_maps():
-            self._add_body_in_the_ring(pf, M, body, axis)
-        for i, ia in enumerate(inertias):
-            M[i][i] += pf.poly(ia)
-        out = sp.zeros(n, n)
-        reduced = {}
-        for i in range(n):
-            for j in range(i, n):
-                if M[i][j]:
-                    reduced[i, j] = pf.reduce(M[i][j])
-                    out[i, j] = out[j, i] = pf.expr(reduced[i, j])
-        self._M_ring = (pf, reduced)
-        return out
-
     def body_maps(self) -> list[BodyMass]:
         """The bodies with their maps ``p``, ``A`` in the coordinates ``q``."""
         out = []
@@ -433,45 +386,6 @@ class ChainModel:
             A = sp.expand(b.A.subs(self._zero_subs).subs(self._coord_subs))
             out.append(BodyMass(b.name, b.mass, b.h, b.S, p, A))
         return out
-
-    def _add_body_in_the_ring(self, pf: trig.PolyForm, M: list, body: BodyMass, axis) -> None:
-        """``M += m p_i.p_j + h.(A_j^T p_i + A_i^T p_j) + tr(A_i S A_j^T)`` for one body.
-
-        Its points move as ``x(r) = p + A r`` (chain.BodyMass): the kinetic energy
-        ``1/2 int |p' + A' r|^2 dm`` has exactly these terms.
-        """
-        n = len(self.q)
-        zero = pf.ring.zero
-        P = [pf.poly(x) for x in body.p]
-        Acols = [[pf.poly(body.A[r, k]) for r in range(3)] for k in range(3)]
-        h = [pf.poly(x) for x in body.h]
-        S = [[pf.poly(body.S[k, l]) for l in range(3)] for k in range(3)]
-        m = pf.poly(body.mass)
-
-        def d(v: list, i: int) -> list:
-            if i == 0 and axis is not None:
-                a = axis
-                return [a[1] * v[2] - a[2] * v[1], a[2] * v[0] - a[0] * v[2],
-                        a[0] * v[1] - a[1] * v[0]]  # fmt: skip
-            return [pf.derivative(x, self.q[i]) for x in v]
-
-        dP = [d(P, i) for i in range(n)]
-        dA = [[d(Acols[k], i) for k in range(3)] for i in range(n)]
-        live = [i for i in range(n) if any(dP[i]) or any(any(c) for c in dA[i])]
-
-        def dot(x: list, y: list):
-            return sum((a * b for a, b in zip(x, y)), zero)
-
-        for a_, i in enumerate(live):
-            for j in live[a_:]:
-                e = m * dot(dP[i], dP[j])
-                for k in range(3):
-                    if h[k]:
-                        e += h[k] * (dot(dP[i], dA[j][k]) + dot(dP[j], dA[i][k]))
-                    for l in range(3):
-                        if S[k][l]:
-                            e += S[k][l] * dot(dA[i][k], dA[j][l])
-                M[i][j] += e
 
     @cached_property
     def potential_gravity(self) -> sp.Expr:
@@ -507,25 +421,10 @@ class ChainModel:
     @cached_property
     def M_lin(self) -> sp.Matrix:
         """M(theta) = M(q) at e = 0."""
-        if self.factored:
-            try:
-                return self._M_from_kinematics(at_rest=True)
-            except ValueError:
-                pass
-        M = self.M_full
-        ring = getattr(self, "_M_ring", None)
-        if ring is None:
-            return M.xreplace(self.e_zero).applyfunc(self.simplify)
-        # in the ring: the terms free of the elastic coordinates (the same normal form)
-        pf, reduced = ring
-        e_idx = [pf.gen[s] for s in self.elastic if s in pf.gen]
-        n = len(self.q)
-        out = sp.zeros(n, n)
-        for (i, j), poly in reduced.items():
-            kept = {m: c for m, c in poly.iterterms() if not any(m[k] for k in e_idx)}
-            if kept:
-                out[i, j] = out[j, i] = pf.expr(pf.ring(kept))
-        return out
+        try:  # from the velocity rows at rest, in the ring (the same normal form)
+            return self._M_from_kinematics(at_rest=True)
+        except ValueError:
+            return self.M_full.xreplace(self.e_zero).applyfunc(self.simplify)
 
     @cached_property
     def g_lin(self) -> sp.Matrix:

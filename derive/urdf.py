@@ -667,7 +667,6 @@ class _Writer:
             return
         # a flexible link: a beam from the frame's origin to the origin of the joint it ends at
         to = a.get("to")
-        moving_kids = [j for j in self.u.children(link) if j in self.path]
         if to is None:
             if nxt is None:
                 raise UrdfError(
@@ -681,7 +680,7 @@ class _Writer:
                     f"[links.{link}]: to = {to!r} is not a joint whose parent is {link!r}"
                 )
             end = self.u.joints[to]
-            if nxt is not None and end.name != nxt.name and end in moving_kids:
+            if nxt is not None and end is not nxt:
                 raise UrdfError(
                     f"[links.{link}]: to = {to!r} is not the chain's next joint {nxt.name!r}"
                 )
@@ -753,8 +752,6 @@ class _Writer:
             self.body(link, f"link {link!r}: its inertial, carried by the beam's tip", mass)
         # back to the link's frame at the tip: the next joint's origin is then its rotation only
         self.frame(f"link {link!r}: back to its frame, at the beam's tip", np.zeros(3), Ra.T)
-        if end is not nxt and nxt is not None:
-            raise UrdfError(f"[links.{link}]: to = {to!r} is not the chain's next joint")
         if nxt is not None:
             nxt.xyz = nxt.xyz - d  # (the beam took the origin's translation)
 
@@ -840,6 +837,7 @@ class _Exporter:
         self.values = {p.name: p.value for p in desc.parameters}
         self.links: list[tuple[str, _Mass, str]] = []  # (name, mass in its frame, comment)
         self.joints: list[str] = []
+        self.parents: list[tuple[str, str]] = []  # (joint, its parent link), chain order
         self.ann_links: dict[str, dict] = {}
         self.ann_joints: dict[str, dict] = {}
         self.walk()
@@ -863,6 +861,7 @@ class _Exporter:
                 jtype = "prismatic" if el.type == "prismatic" else "revolute"
                 child = f"{el.name}_link"
                 self.joints.append(_joint_xml(el.name, jtype, link, child, xyz, R, a, el))
+                self.parents.append((el.name, link))
                 entry = {}
                 for key in ("inertia", "servo_gain", "stiffness", "damping"):
                     val = getattr(el, key)
@@ -915,6 +914,7 @@ class _Exporter:
                     self.links.append((link, mass, comment))
                     beam = el.name
                     self.joints.append(_fixed_xml(f"{beam}_root", link, beam, T[:3, 3], T[:3, :3]))
+                    self.parents.append((f"{beam}_root", link))
                     link, mass, T, comment = beam, _Mass(), np.eye(4), f"flexible link {beam!r}"
                     entry: dict = {}
                     if el.EI is not None:
@@ -935,12 +935,10 @@ class _Exporter:
                         Inertial(m, np.array([0.0, 0.0, s]), np.eye(3), np.zeros((3, 3))), T
                     )
                 T = T @ _T(np.array([0.0, 0.0, L]), np.eye(3))
-                if flexible:
-                    self.pending_to = beam
         self.links.append((link, mass, comment))
         # a flexible link's `to` is the joint after it (its child's origin)
         for ln in self.ann_links:
-            nxt = next((j for j in self.joints if f'<parent link="{ln}"/>' in j), None)
+            nxt = next((name for name, parent in self.parents if parent == ln), None)
             if nxt is None:
                 # the chain ends at the beam: a tip frame for `to`
                 self.joints.append(
@@ -949,7 +947,7 @@ class _Exporter:
                 self.links.append((f"{ln}_tip_link", _Mass(), "the tip of the last flexible link"))
                 self.ann_links[ln]["to"] = f"{ln}_tip"
             else:
-                self.ann_links[ln]["to"] = re.search(r'name="([^"]+)"', nxt).group(1)
+                self.ann_links[ln]["to"] = nxt
 
     def urdf(self) -> str:
         out = [

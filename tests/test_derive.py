@@ -323,7 +323,7 @@ def test_polynomial_ring_path_equals_the_expression_path(which, tmp_path, derive
     assert model.g_full == model._g_full_as_expressions()
     if which == "mixed":
         with pytest.raises(ValueError):
-            model._M_full_in_the_ring()
+            model._M_from_kinematics(at_rest=False)
     # the node positions and root-moment tables take the same ring (ChainModel.normal_matrix):
     # unexpanded products of them, with s^2 to reduce, normalised both ways
     R = model.rigid_points
