@@ -497,3 +497,38 @@ def test_a_prismatic_configuration_variable_is_in_metres_and_never_scanned(tmp_p
         assert main([command, "--model", str(path)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "prismatic joint d2 [m] cannot vary" in err[0], err
+
+
+def test_a_body_behind_a_fixed_angle_outside_the_ring_derives(tmp_path):
+    """A fixed rotation of 30 deg (its sqrt(3)/2 leaves the polynomial ring) before a link that
+    carries a body: M(q) takes the expression path, and the frequencies still equal the frame
+    FE model's (this chain failed to derive before the review)."""
+    text = textwrap.dedent(
+        """
+        name = "bodyfix"
+        [parameters]
+        EI = { value = 30.0, unit = "N m^2", doc = "link bending stiffness" }
+        [[chain]]
+        joint = "q1"
+        axis = "z"
+        inertia = 0.1
+        servo_gain = 1.0
+        [[chain]]
+        fixed = "y"
+        angle_deg = 30
+        [[chain]]
+        link = "l"
+        length = 0.5
+        EI = "EI"
+        [[chain]]
+        body = "b"
+        mass = 1.0
+        com = [0.02, 0.0, 0.05]
+        inertia = [0.01, 0.012, 0.008, 0.0, 0.0, 0.0]
+        """
+    )
+    model = flexmodel.load_model(_write(tmp_path, text))
+    cfg = {"q1": 0.4}
+    clamped, free = _frequencies(model, cfg)
+    np.testing.assert_allclose(clamped, frame_fe.frequencies(text, cfg, "clamped"), rtol=1e-9)
+    np.testing.assert_allclose(free, frame_fe.frequencies(text, cfg, "free"), rtol=1e-9)
